@@ -1,0 +1,28 @@
+"""hydrosph: composable SPH for hydro-elastic fluid-structure interaction.
+
+Import root mapping: ``hydrosph`` <- framework/, ``hydrosph.plugins`` <- plugins/.
+
+Python API::
+
+    import hydrosph
+    cfg = hydrosph.load_config("configs/rubber_rings.yaml", overrides=["dx=0.001"])
+    ds = hydrosph.run(cfg, out="rings.nc")          # xarray.Dataset
+
+    # your own particles, same config for everything else (case: null allowed)
+    body = hydrosph.Body(name="block", material="rubber", x=xy, v=uv, fixed=mask)
+    ds = hydrosph.run(cfg, bodies=[body])
+"""
+
+__version__ = "0.1.0"
+
+from .config import load_config  # noqa: E402
+from .errors import ConfigError, HydrosphError, InputError, PlanError, PluginError, RunError  # noqa: E402
+from .particles import Body, CaseGeometry, ProbeRef  # noqa: E402
+from .pluginmanager import hookimpl  # noqa: E402
+from .simulation import Simulation, run  # noqa: E402
+
+__all__ = [
+    "Body", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "PlanError",
+    "PluginError", "ProbeRef", "RunError", "Simulation", "hookimpl", "load_config", "run",
+    "__version__",
+]

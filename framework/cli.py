@@ -1,0 +1,140 @@
+"""Command line: ``hydrosph run|validate|plan|plugins|schema``.
+
+Exit codes: 0 success, 2 invalid input (one clear message, no traceback), 1 a failed run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import HydrosphError, RunError
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _registry():
+    from .pluginmanager import default_registry
+
+    return default_registry()
+
+
+def _load(args):
+    from .config import load_config
+
+    return load_config(args.config, overrides=args.set, registry=_registry()[1])
+
+
+def cmd_validate(args) -> int:
+    cfg = _load(args)
+    from .scheduler import build_plan
+
+    build_plan(cfg.enabled_terms(), _registry()[1])
+    print(f"{args.config}: valid ({len(cfg.enabled_terms())} terms configured)")
+    return EXIT_OK
+
+
+def cmd_plan(args) -> int:
+    cfg = _load(args)
+    from .simulation import Simulation
+
+    sim = Simulation(cfg, registry=_registry()[1], plugin_manager=_registry()[0])
+    print(f"{sim.n} particles in {len(sim.bodies)} bodies "
+          f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
+          f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")
+    print(sim.plan.explain(sim.integrated_names()))
+    dt = cfg.time.dt
+    print(f"time: {cfg.time.integrator}, dt = {dt if dt else 'adaptive'} s, t_end = "
+          f"{cfg.time.t_end:g} s" + (f" ({int(round(cfg.time.t_end / dt))} steps)" if dt else ""))
+    if sim.probe_names:
+        print("probes: " + ", ".join(sim.probe_names))
+    return EXIT_OK
+
+
+def cmd_run(args) -> int:
+    cfg = _load(args)
+    from .runner import run_simulation
+
+    pm, reg = _registry()
+    out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
+    progress = None if not args.quiet else False
+    ds = run_simulation(cfg, out=out, overwrite=args.overwrite, progress=progress,
+                        registry=reg, plugin_manager=pm)
+    if not args.quiet:
+        print(f"wrote {out}: {ds.sizes['particle']} particles, {ds.sizes['time']} frames, "
+              f"{ds.attrs.get('steps')} steps in {ds.attrs.get('wall_time_s', 0):.1f} s")
+    ds.close()
+    return EXIT_OK
+
+
+def cmd_plugins(args) -> int:
+    pm, reg = _registry()
+    sections = (("terms", reg.terms), ("materials", reg.materials), ("cases", reg.cases),
+                ("kernels", reg.kernels), ("integrators", reg.integrators))
+    for title, table in sections:
+        print(f"{title}:")
+        for name, e in sorted(table.items()):
+            doc = (e.obj.__doc__ or "").strip().splitlines()
+            extra = ""
+            if title == "terms":
+                extra = f" [{e.obj.stage}]"
+                if e.obj.companions:
+                    extra += " (+ " + ", ".join(c.name for c in e.obj.companions) + ")"
+            print(f"  {name:24s} {e.plugin:40s}{extra} {doc[0] if doc else ''}")
+    return EXIT_OK
+
+
+def cmd_schema(args) -> int:
+    from .config import make_config_model
+
+    print(json.dumps(make_config_model(_registry()[1]).model_json_schema(), indent=2))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = argparse.ArgumentParser(prog="hydrosph", description="Composable SPH for hydro-elastic FSI.")
+    p.add_argument("--version", action="version", version=f"hydrosph {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def with_config(sp):
+        sp.add_argument("config", help="YAML config file")
+        sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config value, e.g. --set dx=0.001 (repeatable)")
+        return sp
+
+    r = with_config(sub.add_parser("run", help="run a simulation"))
+    r.add_argument("-o", "--output", help="netCDF output file (default: CONFIG_STEM.nc)")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    r.set_defaults(func=cmd_run)
+    with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
+        func=cmd_validate)
+    with_config(sub.add_parser("plan", help="print the execution plan")).set_defaults(func=cmd_plan)
+    sub.add_parser("plugins", help="list terms, materials, cases, kernels, integrators").set_defaults(
+        func=cmd_plugins)
+    sub.add_parser("schema", help="print the config JSON schema").set_defaults(func=cmd_schema)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except HydrosphError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RunError as exc:
+        print(f"run failed: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

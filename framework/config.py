@@ -1,0 +1,279 @@
+"""Validated run configuration (pydantic 2, YAML).
+
+The model is built *after* plugins register: ``terms`` gets one optional field per registered
+term (its ``Params`` model), ``materials.*`` and ``case`` are unions discriminated on ``type``.
+Unknown keys are rejected everywhere. :func:`load_config` applies ``--set dotted.key=value``
+overrides to the raw YAML before validation and turns pydantic's errors into one message that
+names each offending field, what was given and what is expected.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+
+from .errors import ConfigError
+from .registry import Registry
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class KernelConfig(Strict):
+    type: str = Field("cubic_spline", description="smoothing kernel (see `hydrosph plugins`)")
+    h_factor: float = Field(1.3, gt=0.5, le=4.0, description="smoothing length h = h_factor * dx [1]")
+
+
+class TimeConfig(Strict):
+    dt: float | None = Field(None, gt=0, le=10.0,
+                             description="fixed time step [s]; null = adaptive (CFL) step")
+    cfl: float = Field(0.25, gt=0, le=1.0,
+                       description="Courant number: dt <= cfl * h / (c0 + |v|max) and "
+                       "dt <= cfl * sqrt(h / |a|max); sets dt when dt is null, else only warns [1]")
+    t_end: float = Field(gt=0, le=1e6, description="simulated end time [s]")
+    integrator: str = Field("leapfrog", description="time integrator (see `hydrosph plugins`)")
+    max_steps: int | None = Field(None, ge=1, description="stop after this many steps (benchmarks)")
+
+
+class OutputConfig(Strict):
+    every: float = Field(gt=0, description="interval between full particle frames [s]")
+    probe_every: float | None = Field(
+        None, gt=0, description="interval between probe samples [s]; null = every step")
+    precision: Literal["float64", "float32"] = Field(
+        "float64", description="floating-point type of the particle frames in the file")
+
+
+class NeighbourConfig(Strict):
+    skin: float = Field(0.3, ge=0.0, le=2.0,
+                        description="neighbour-search margin beyond the support, as a fraction "
+                        "of h; the list is rebuilt when a particle moved skin/2 [1]")
+    sort: bool = Field(True, description="reorder particles by cell at rebuilds (memory locality)")
+
+
+class ProbeConfig(Strict):
+    body: str = Field(description="body holding the probe particle")
+    near: tuple[float, float] = Field(description="initial position [m]; the nearest particle of "
+                                      "the body is tracked")
+
+
+def _union(models: list[type[BaseModel]]):
+    if not models:
+        return Any
+    if len(models) == 1:  # pydantic: a one-member discriminated union is not allowed
+        return models[0]
+    return Annotated[Union[tuple(models)], Field(discriminator="type")]
+
+
+def make_config_model(registry: Registry) -> type[BaseModel]:
+    """The RunConfig model for the registered plugins."""
+    term_fields = {
+        name: (e.obj.Params | None, Field(None, description=(e.obj.describe() + (
+            f" ({e.obj.equations})" if e.obj.equations else ""))))
+        for name, e in sorted(registry.terms.items())
+    }
+    Terms = create_model("Terms", __config__=ConfigDict(extra="forbid", frozen=True), **term_fields)
+    Material = _union([e.obj.Params for e in registry.materials.values()])
+    Case = _union([e.obj.Params for e in registry.cases.values()])
+    kernels = sorted(registry.kernels)
+    integrators = sorted(registry.integrators)
+
+    class RunConfig(Strict):
+        """A hydrosph run. Lengths in m, times in s, SI units throughout."""
+
+        title: str = Field("", description="free text stored in the output")
+        dx: float = Field(gt=0, le=10.0, description="initial particle spacing [m]; the "
+                          "geometry, h and the particle masses derive from it")
+        case: Case | None = Field(None, description="the geometry generator; null when bodies "
+                                  "are given from Python (hydrosph.run(config, bodies=...))")
+        materials: dict[str, Material] = Field(description="materials by name")
+        kernel: KernelConfig = Field(default_factory=KernelConfig)
+        time: TimeConfig
+        output: OutputConfig
+        neighbours: NeighbourConfig = Field(default_factory=NeighbourConfig)
+        terms: Terms = Field(default_factory=Terms, description="force terms by name; a term "
+                             "absent here is off; `enabled: false` switches a listed one off")
+        probes: dict[str, ProbeConfig] = Field(default_factory=dict,
+                                               description="extra tracked particles by name")
+        threads: int | None = Field(None, ge=1, le=1024, description="numba threads; null = all")
+
+        @model_validator(mode="after")
+        def _names(self):
+            if self.kernel.type not in kernels:
+                raise ValueError(f"kernel.type: unknown kernel {self.kernel.type!r}; "
+                                 f"available: {', '.join(kernels)}")
+            if self.time.integrator not in integrators:
+                raise ValueError(f"time.integrator: unknown integrator {self.time.integrator!r}; "
+                                 f"available: {', '.join(integrators)}")
+            if self.time.dt is not None and self.time.dt > self.time.t_end:
+                raise ValueError("time.dt is larger than time.t_end")
+            return self
+
+        def enabled_terms(self) -> dict[str, Any]:
+            return {k: getattr(self.terms, k) for k in type(self.terms).model_fields
+                    if getattr(self.terms, k) is not None}
+
+        def to_yaml(self) -> str:
+            return yaml.safe_dump(self.model_dump(mode="json", exclude_none=False), sort_keys=False)
+
+    RunConfig.__name__ = "RunConfig"
+    return RunConfig
+
+
+# --------------------------------------------------------------------------- loading
+def parse_override(item: str) -> tuple[list[str], Any]:
+    if "=" not in item:
+        raise ConfigError(f"--set {item!r}: expected dotted.key=value, e.g. --set dx=0.001")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"--set {item!r}: empty key; expected dotted.key=value")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"--set {item!r}: value is not valid YAML ({exc.problem})") from None
+    return key.split("."), value
+
+
+def apply_overrides(raw: dict, overrides: list[str] | None) -> dict:
+    for item in overrides or []:
+        path, value = parse_override(item)
+        node = raw
+        for k, part in enumerate(path[:-1]):
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
+            elif not isinstance(nxt, dict):
+                raise ConfigError(f"--set {item!r}: '{'.'.join(path[:k + 1])}' is a value, "
+                                  f"not a section")
+            node = nxt
+        node[path[-1]] = value
+    return raw
+
+
+def read_yaml(path: str | Path) -> dict:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file not found: {p}")
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ConfigError(f"{p}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{p}: the top level must be a mapping of keys (dx, case, time, ...)")
+    return raw
+
+
+def _describe(model: Any, loc: tuple) -> tuple[str | None, list[str] | None]:
+    """Walk a model along an error location; return (field description, allowed keys)."""
+    desc, cur = None, [model]
+    allowed = None
+    for part in loc:
+        models = [m for m in cur if isinstance(m, type) and issubclass(m, BaseModel)]
+        if len(cur) == 1 and isinstance(cur[0], tuple):  # a dict: skip its key
+            cur = cur[0][1]
+            desc = None
+            continue
+        if len(models) > 1:  # discriminated union: the location carries the tag
+            models = [m for m in models if m.model_fields.get("type") is not None
+                      and m.model_fields["type"].default == part] or models
+            if len(models) == 1 and models[0].model_fields["type"].default == part:
+                cur = models
+                continue
+        if len(models) != 1:
+            return None, None
+        m = models[0]
+        allowed = list(m.model_fields)
+        field = m.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            return None, allowed
+        desc = field.description
+        cur = _unwrap(field.annotation)
+    return desc, allowed
+
+
+def _unwrap(ann) -> list:
+    """Candidate model classes of an annotation; a dict gives [("dict", value candidates)]."""
+    import types
+    from typing import get_args, get_origin
+
+    origin = get_origin(ann)
+    if origin in (Union, types.UnionType):
+        out = []
+        for a in get_args(ann):
+            out.extend(_unwrap(a))
+        return out
+    if origin is Annotated:
+        return _unwrap(get_args(ann)[0])
+    if origin is dict:
+        return [("dict", _unwrap(get_args(ann)[1]))]
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return [ann]
+    return []
+
+
+def format_validation_error(exc: ValidationError, model, source: str) -> str:
+    lines = [f"invalid configuration ({source}):"]
+    for err in exc.errors():
+        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        where = ".".join(str(p) for p in loc) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            _, allowed = _describe(model, loc)
+            hint = f"; allowed keys here: {', '.join(allowed)}" if allowed else ""
+            lines.append(f"  {where}: unknown key{hint}")
+            continue
+        if err["type"] == "missing":
+            desc, _ = _describe(model, loc)
+            lines.append(f"  {where}: required field is missing" + (f" ({desc})" if desc else ""))
+            continue
+        given = err.get("input")
+        shown = "" if isinstance(given, (dict, list)) or given is None else f" (got {given!r})"
+        desc, _ = _describe(model, loc)
+        lines.append(f"  {where}: {msg}{shown}" + (f"; expected: {desc}" if desc else ""))
+    return "\n".join(lines)
+
+
+def validate_config(raw: dict, registry: Registry, source: str = "config"):
+    model = make_config_model(registry)
+    try:
+        cfg = model.model_validate(raw)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, model, source)) from None
+    _check_finite(raw, source)
+    return cfg
+
+
+def _check_finite(node, source, path=""):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_finite(v, source, f"{path}.{k}" if path else str(k))
+    elif isinstance(node, float) and not math.isfinite(node):
+        raise ConfigError(f"invalid configuration ({source}):\n  {path}: must be a finite number")
+
+
+def load_config(path: str | Path | dict, overrides: list[str] | None = None, registry=None):
+    """Read, override and validate a config. ``path`` may also be a dict (already parsed).
+
+    Raises :class:`hydrosph.errors.ConfigError` with a message naming every bad field.
+    """
+    if registry is None:
+        from .pluginmanager import default_registry
+
+        registry = default_registry()[1]
+    if isinstance(path, dict):
+        import copy
+
+        raw, source = copy.deepcopy(path), "config"
+    else:
+        raw, source = read_yaml(path), str(path)
+    raw = apply_overrides(raw, overrides)
+    return validate_config(raw, registry, source)

@@ -1,0 +1,30 @@
+"""Exceptions with messages meant for people.
+
+Every error a user can cause (bad config, bad input, an impossible plan) is raised as a
+:class:`HydrosphError` subclass whose message names the offending field or term and the fix.
+The CLI prints the message alone (no traceback) and exits with code 2.
+"""
+
+
+class HydrosphError(Exception):
+    """Base class of user-facing errors (CLI exit code 2)."""
+
+
+class ConfigError(HydrosphError):
+    """The configuration is invalid; the message names the field and the fix."""
+
+
+class PlanError(HydrosphError):
+    """The enabled terms cannot be composed into a plan (missing producer, two owners, ...)."""
+
+
+class PluginError(HydrosphError):
+    """A plugin registered something invalid (duplicate name, unknown field, ...)."""
+
+
+class InputError(HydrosphError):
+    """Bad user-supplied input other than the config (particle arrays, output path, ...)."""
+
+
+class RunError(Exception):
+    """The simulation failed while running (non-finite state, ...). CLI exit code 1."""

@@ -1,0 +1,107 @@
+"""The field catalogue: every per-particle array, with its shape, units and meaning.
+
+The particle store is allocated from this catalogue, the output writer takes units and long
+names from it, and the scheduler checks every term's ``reads``/``writes``/``accumulates``
+against it. Plugins add their own fields by listing :class:`FieldSpec` objects in a term's
+``fields`` attribute (or a material's).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Field roles. ``state``: integrated in time or fixed at set-up (available to every term);
+#: ``derived``: written by exactly one term each evaluation; ``accumulator``: a shared sum
+#: that the framework zeroes before each evaluation and any number of terms add into.
+ROLES = ("state", "derived", "accumulator")
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One per-particle field.
+
+    Parameters
+    ----------
+    name : short physics name used in code (``rho``, ``tau``, ...).
+    units : UDUNITS string (``kg m-3``), ``1`` for dimensionless.
+    long_name : human description used as the netCDF ``long_name``.
+    components : component labels; empty for a scalar (stored as shape ``(n,)``).
+    role : one of :data:`ROLES`.
+    dtype : numpy dtype name.
+    rate_of : for accumulators that are time derivatives, the state field they integrate.
+    """
+
+    name: str
+    units: str
+    long_name: str
+    components: tuple[str, ...] = ()
+    role: str = "derived"
+    dtype: str = "float64"
+    rate_of: str | None = None
+
+    @property
+    def ncomp(self) -> int:
+        return max(1, len(self.components))
+
+    def allocate(self, n: int) -> np.ndarray:
+        shape = (n,) if not self.components else (n, len(self.components))
+        return np.zeros(shape, dtype=self.dtype)
+
+
+SPACE = ("x", "y")
+SYM2 = ("xx", "xy", "yy")
+TENSOR2 = ("xx", "xy", "yx", "yy")
+
+#: Fields the framework itself owns. Physics plugins add theirs (``L``, ``grad_v``, ``R``...).
+CORE_FIELDS = (
+    FieldSpec("x", "m", "position", SPACE, role="state"),
+    FieldSpec("v", "m s-1", "velocity", SPACE, role="state"),
+    FieldSpec("rho", "kg m-3", "density", role="state"),
+    FieldSpec("tau", "Pa", "deviatoric stress", SYM2, role="state"),
+    FieldSpec("m", "kg", "particle mass", role="state"),
+    FieldSpec("rho0", "kg m-3", "reference density of the material", role="state"),
+    FieldSpec("c0", "m s-1", "reference sound speed of the material", role="state"),
+    FieldSpec("group", "1", "body index of the particle", role="state", dtype="int32"),
+    FieldSpec("fixed", "1", "1 where the particle is clamped (not moved by the integrator)",
+              role="state", dtype="int8"),
+    FieldSpec("a", "m s-2", "acceleration", SPACE, role="accumulator", rate_of="v"),
+    FieldSpec("drho", "kg m-3 s-1", "density rate", role="accumulator", rate_of="rho"),
+    FieldSpec("dtau", "Pa s-1", "deviatoric stress rate", SYM2, role="accumulator", rate_of="tau"),
+    FieldSpec("p", "Pa", "pressure", role="derived"),
+)
+
+
+@dataclass
+class FieldCatalogue:
+    """Name -> :class:`FieldSpec`; adding a different spec under an existing name is an error."""
+
+    specs: dict[str, FieldSpec] = field(default_factory=dict)
+
+    def add(self, spec: FieldSpec, owner: str = "hydrosph") -> None:
+        from .errors import PluginError
+
+        old = self.specs.get(spec.name)
+        if old is not None and old != spec:
+            raise PluginError(
+                f"field '{spec.name}' declared by {owner} conflicts with an existing declaration "
+                f"({old.long_name!r} [{old.units}]); use another name or the same FieldSpec"
+            )
+        self.specs[spec.name] = spec
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.specs
+
+    def __getitem__(self, name: str) -> FieldSpec:
+        return self.specs[name]
+
+    def names(self) -> list[str]:
+        return list(self.specs)
+
+
+def core_catalogue() -> FieldCatalogue:
+    cat = FieldCatalogue()
+    for spec in CORE_FIELDS:
+        cat.add(spec)
+    return cat

@@ -1,0 +1,180 @@
+"""Cell-linked-list neighbour search (O(N)), built in parallel into a CSR neighbour list.
+
+The list holds, for every particle i, all j != i within ``radius = support*h + skin``. It is
+reused for every pass of a step and for following steps until some particle has moved more than
+``skin / 2`` since the build (then no pair within the support can have been missed). On each
+rebuild the particles can be sorted by cell for memory locality (the caller applies the
+permutation to every array).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import prange
+
+from .jit import PARALLEL
+
+
+@numba.njit(**PARALLEL)
+def _cell_ids(x, xmin, ymin, inv_cell, ncx, ncy):
+    n = x.shape[0]
+    cid = np.empty(n, dtype=np.int64)
+    for i in prange(n):
+        cx = int((x[i, 0] - xmin) * inv_cell)
+        cy = int((x[i, 1] - ymin) * inv_cell)
+        cx = min(max(cx, 0), ncx - 1)
+        cy = min(max(cy, 0), ncy - 1)
+        cid[i] = cy * ncx + cx
+    return cid
+
+
+@numba.njit(cache=True)
+def _counting_sort(cid, ncell):
+    n = cid.shape[0]
+    cell_start = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(n):
+        cell_start[cid[i] + 1] += 1
+    for c in range(ncell):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):  # stable: particles keep their relative order within a cell
+        c = cid[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cell_start, order
+
+
+@numba.njit(**PARALLEL)
+def _count(x, cid, cell_start, order, ncx, ncy, r2max):
+    n = x.shape[0]
+    counts = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        c = cid[i]
+        cx = c % ncx
+        cy = c // ncx
+        xi = x[i, 0]
+        yi = x[i, 1]
+        k = 0
+        for dy in range(-1, 2):
+            yy = cy + dy
+            if yy < 0 or yy >= ncy:
+                continue
+            for dx in range(-1, 2):
+                xx = cx + dx
+                if xx < 0 or xx >= ncx:
+                    continue
+                cc = yy * ncx + xx
+                for s in range(cell_start[cc], cell_start[cc + 1]):
+                    j = order[s]
+                    if j == i:
+                        continue
+                    ddx = xi - x[j, 0]
+                    ddy = yi - x[j, 1]
+                    if ddx * ddx + ddy * ddy < r2max:
+                        k += 1
+        counts[i] = k
+    return counts
+
+
+@numba.njit(**PARALLEL)
+def _fill(x, cid, cell_start, order, ncx, ncy, r2max, start, nbr):
+    n = x.shape[0]
+    for i in prange(n):
+        c = cid[i]
+        cx = c % ncx
+        cy = c // ncx
+        xi = x[i, 0]
+        yi = x[i, 1]
+        k = start[i]
+        for dy in range(-1, 2):
+            yy = cy + dy
+            if yy < 0 or yy >= ncy:
+                continue
+            for dx in range(-1, 2):
+                xx = cx + dx
+                if xx < 0 or xx >= ncx:
+                    continue
+                cc = yy * ncx + xx
+                for s in range(cell_start[cc], cell_start[cc + 1]):
+                    j = order[s]
+                    if j == i:
+                        continue
+                    ddx = xi - x[j, 0]
+                    ddy = yi - x[j, 1]
+                    if ddx * ddx + ddy * ddy < r2max:
+                        nbr[k] = j
+                        k += 1
+
+
+@numba.njit(**PARALLEL)
+def max_displacement2(x, x_ref):
+    """Largest squared displacement since the last build (a max: order-independent)."""
+    n = x.shape[0]
+    best = 0.0
+    for i in prange(n):
+        dx = x[i, 0] - x_ref[i, 0]
+        dy = x[i, 1] - x_ref[i, 1]
+        best = max(best, dx * dx + dy * dy)  # recognised as a prange max-reduction
+    return best
+
+
+class CellGrid:
+    """A square grid of cells of side >= radius covering the particles' bounding box."""
+
+    def __init__(self, x: np.ndarray, radius: float):
+        n = x.shape[0]
+        lo = x.min(axis=0)
+        hi = x.max(axis=0)
+        cell = radius
+        span = np.maximum(hi - lo, radius)
+        # keep the grid O(N) even if a few particles fly far away
+        while (span[0] / cell + 1) * (span[1] / cell + 1) > 16 * n + 64:
+            cell *= 2.0
+        self.cell = cell
+        self.xmin, self.ymin = float(lo[0]), float(lo[1])
+        self.ncx = int(span[0] / cell) + 1
+        self.ncy = int(span[1] / cell) + 1
+        self.cid = _cell_ids(x, self.xmin, self.ymin, 1.0 / cell, self.ncx, self.ncy)
+        self.cell_start, self.order = _counting_sort(self.cid, self.ncx * self.ncy)
+
+
+class NeighbourList:
+    """CSR neighbour list: neighbours of i are ``nbr[start[i]:start[i+1]]``."""
+
+    def __init__(self, support_radius: float, skin: float):
+        self.support_radius = support_radius
+        self.skin = skin
+        self.radius = support_radius + skin
+        self.start = np.zeros(1, dtype=np.int64)
+        self.nbr = np.zeros(0, dtype=np.int64)
+        self.x_ref = None
+        self.builds = 0
+
+    def sort_permutation(self, x: np.ndarray) -> np.ndarray:
+        """Permutation that orders particles cell by cell (apply it to every array)."""
+        return CellGrid(x, self.radius).order
+
+    def build(self, x: np.ndarray) -> None:
+        grid = CellGrid(x, self.radius)
+        r2 = self.radius * self.radius
+        counts = _count(x, grid.cid, grid.cell_start, grid.order, grid.ncx, grid.ncy, r2)
+        start = np.zeros(x.shape[0] + 1, dtype=np.int64)
+        np.cumsum(counts, out=start[1:])
+        nbr = np.empty(int(start[-1]), dtype=np.int64)
+        _fill(x, grid.cid, grid.cell_start, grid.order, grid.ncx, grid.ncy, r2, start, nbr)
+        self.start, self.nbr = start, nbr
+        self.x_ref = x.copy()
+        self.builds += 1
+
+    def needs_rebuild(self, x: np.ndarray) -> bool:
+        if self.x_ref is None or self.x_ref.shape != x.shape:
+            return True
+        half = 0.5 * self.skin
+        return max_displacement2(x, self.x_ref) > half * half
+
+    @property
+    def mean_neighbours(self) -> float:
+        n = len(self.start) - 1
+        return float(self.start[-1]) / max(n, 1)

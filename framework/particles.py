@@ -1,0 +1,129 @@
+"""Bodies (what a user or a case builds) and the structure-of-arrays particle store."""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .fields import FieldCatalogue
+
+
+@dataclass
+class Body:
+    """One body of particles, as built by a case or by a user.
+
+    Parameters
+    ----------
+    name : unique body name (e.g. ``"ring_left"``); terms can be restricted to it.
+    material : name of a material under ``materials:`` in the config.
+    x : (n, 2) initial positions [m].
+    v : (n, 2) initial velocities [m s-1]; default zero.
+    fixed : (n,) bool mask of clamped particles (never moved); default none.
+    rho : (n,) initial densities [kg m-3]; default the material's reference density.
+    volume : particle volume [m2] (2D); default dx**2. Mass = rho * volume.
+    """
+
+    name: str
+    material: str
+    x: np.ndarray
+    v: np.ndarray | None = None
+    fixed: np.ndarray | None = None
+    rho: np.ndarray | None = None
+    volume: float | np.ndarray | None = None
+
+    def validated(self) -> "Body":
+        x = np.asarray(self.x, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != 2 or x.shape[0] == 0:
+            raise InputError(f"body '{self.name}': x must have shape (n, 2) with n > 0, got {x.shape}")
+        n = x.shape[0]
+
+        def arr(value, shape, what, dtype=np.float64, default=0.0):
+            if value is None:
+                return np.full(shape, default, dtype=dtype)
+            a = np.asarray(value, dtype=dtype)
+            if a.shape != shape:
+                raise InputError(f"body '{self.name}': {what} must have shape {shape}, got {a.shape}")
+            return a
+
+        v = arr(self.v, (n, 2), "v")
+        fixed = arr(self.fixed, (n,), "fixed", dtype=bool, default=False)
+        for what, a in (("x", x), ("v", v)):
+            if not np.all(np.isfinite(a)):
+                raise InputError(f"body '{self.name}': {what} contains NaN or inf")
+        rho = None if self.rho is None else arr(self.rho, (n,), "rho")
+        if rho is not None and not np.all(rho > 0):
+            raise InputError(f"body '{self.name}': rho must be positive")
+        return Body(self.name, self.material, x, v, fixed, rho, self.volume)
+
+    @property
+    def n(self) -> int:
+        return int(np.asarray(self.x).shape[0])
+
+
+@dataclass(frozen=True)
+class ProbeRef:
+    """A tracked particle: index ``index`` within body ``body``."""
+
+    body: str
+    index: int
+
+
+@dataclass
+class CaseGeometry:
+    bodies: list[Body]
+    probes: dict[str, ProbeRef] = field(default_factory=dict)
+    #: name -> x position [m] of water-level gauges (fluid cases)
+    gauges: dict[str, float] = field(default_factory=dict)
+
+
+def fields_type(names: tuple[str, ...]):
+    """The namedtuple class holding the field arrays, one per set of names.
+
+    It is registered in this module under a name derived from the field names, so that numba's
+    on-disk cache (which pickles argument types by reference) finds the same class in every
+    process and reuses compiled passes.
+    """
+    import hashlib
+    import sys
+
+    key = "Fields_" + hashlib.sha1(",".join(names).encode()).hexdigest()[:16]
+    module = sys.modules[__name__]
+    cls = getattr(module, key, None)
+    if cls is None:
+        cls = namedtuple(key, names)
+        cls.__module__ = __name__
+        setattr(module, key, cls)
+    return cls
+
+
+class ParticleStore:
+    """All per-particle arrays, allocated from the field catalogue.
+
+    ``pid`` is the stable particle id (order of the bodies as given); the arrays may be
+    reordered for locality, ``index_of[pid]`` gives the current row.
+    """
+
+    def __init__(self, catalogue: FieldCatalogue, n: int):
+        self.catalogue = catalogue
+        self.n = n
+        self.arrays = {name: spec.allocate(n) for name, spec in catalogue.specs.items()}
+        self.pid = np.arange(n, dtype=np.int64)
+        self.index_of = np.arange(n, dtype=np.int64)
+        self.f = fields_type(tuple(self.arrays))(**self.arrays)
+
+    def reorder(self, perm: np.ndarray) -> None:
+        """Apply a permutation to every array in place (references in ``f`` stay valid)."""
+        for a in self.arrays.values():
+            a[...] = a[perm]
+        self.pid[...] = self.pid[perm]
+        self.index_of[self.pid] = np.arange(self.n)
+
+    def by_id(self, name: str) -> np.ndarray:
+        """A copy of a field in stable particle-id order."""
+        a = self.arrays[name]
+        out = np.empty_like(a)
+        out[self.pid] = a
+        return out

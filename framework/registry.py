@@ -1,0 +1,104 @@
+"""Registries handed to the ``hydrosph_register_*`` hooks. Duplicate names are errors."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .errors import PluginError
+from .fields import FieldCatalogue, core_catalogue
+from .terms import STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
+
+
+@dataclass
+class Entry:
+    name: str
+    obj: type
+    plugin: str
+
+
+@dataclass
+class Registry:
+    """Everything plugins registered: terms, materials, cases, kernels, integrators, fields."""
+
+    terms: dict[str, Entry] = field(default_factory=dict)
+    materials: dict[str, Entry] = field(default_factory=dict)
+    cases: dict[str, Entry] = field(default_factory=dict)
+    kernels: dict[str, Entry] = field(default_factory=dict)
+    integrators: dict[str, Entry] = field(default_factory=dict)
+    fields: FieldCatalogue = field(default_factory=core_catalogue)
+    current_plugin: str = "?"
+
+    # ------------------------------------------------------------------ helpers
+    def _add(self, table: dict, kind: str, name: str, obj: type) -> None:
+        if not name or not isinstance(name, str) or not name.isidentifier():
+            raise PluginError(f"{kind} {obj!r} from plugin '{self.current_plugin}' needs a "
+                              f"snake_case name (got {name!r})")
+        if name in table:
+            raise PluginError(
+                f"{kind} '{name}' is registered twice: by plugin '{table[name].plugin}' and by "
+                f"plugin '{self.current_plugin}'; rename one of them or block a plugin with "
+                f"HYDROSPH_BLOCK_PLUGINS"
+            )
+        table[name] = Entry(name, obj, self.current_plugin)
+
+    # ------------------------------------------------------------------ public API
+    def add_term(self, cls: type[Term]) -> None:
+        """Register a :class:`~hydrosph.terms.Term` subclass (its companions come along)."""
+        _check_term(cls, self.current_plugin)
+        for spec in cls.fields:
+            self.fields.add(spec, owner=f"term '{cls.name}'")
+        for comp in cls.companions:
+            _check_term(comp, self.current_plugin)
+            for spec in comp.fields:
+                self.fields.add(spec, owner=f"term '{comp.name}'")
+        self._add(self.terms, "term", cls.name, cls)
+
+    def add_material(self, cls) -> None:
+        for spec in getattr(cls, "fields", ()):
+            self.fields.add(spec, owner=f"material '{cls.type}'")
+        self._add(self.materials, "material", cls.type, cls)
+
+    def add_case(self, cls) -> None:
+        self._add(self.cases, "case", cls.type, cls)
+
+    def add_kernel(self, cls) -> None:
+        self._add(self.kernels, "kernel", cls.type, cls)
+
+    def add_integrator(self, cls) -> None:
+        self._add(self.integrators, "integrator", cls.type, cls)
+
+    def check_fields(self) -> None:
+        """After all plugins registered: every declared field must exist in the catalogue."""
+        for entry in self.terms.values():
+            for cls in (entry.obj, *entry.obj.companions):
+                for attr in ("reads", "writes", "accumulates"):
+                    for name in getattr(cls, attr):
+                        if name not in self.fields:
+                            raise PluginError(
+                                f"term '{cls.name}' (plugin '{entry.plugin}') {attr} unknown field "
+                                f"'{name}'; declare it in the term's `fields` or use one of: "
+                                f"{', '.join(sorted(self.fields.names()))}"
+                            )
+                for name in cls.accumulates:
+                    if self.fields[name].role != "accumulator":
+                        raise PluginError(
+                            f"term '{cls.name}' accumulates into '{name}', which is not an "
+                            f"accumulator field; declare it under `writes` instead"
+                        )
+
+
+def _check_term(cls, plugin: str) -> None:
+    if not (isinstance(cls, type) and issubclass(cls, Term)):
+        raise PluginError(f"plugin '{plugin}' registered {cls!r}, which is not a Term subclass")
+    if cls.stage not in STAGE_KIND:
+        raise PluginError(f"term '{cls.name}' (plugin '{plugin}') has unknown stage "
+                          f"{cls.stage!r}; use one of {', '.join(STAGE_KIND)}")
+    kind = STAGE_KIND[cls.stage]
+    if kind == "pair" and not (issubclass(cls, PairTerm) and cls.pair is not None):
+        raise PluginError(f"term '{cls.name}' is in pair stage '{cls.stage}' and must be a "
+                          f"PairTerm with a jitted `pair` function")
+    if kind == "particle" and not (issubclass(cls, ParticleTerm) and cls.particle is not None):
+        raise PluginError(f"term '{cls.name}' is in particle stage '{cls.stage}' and must be a "
+                          f"ParticleTerm with a jitted `particle` function")
+    if not (isinstance(cls.Params, type) and issubclass(cls.Params, TermParams)):
+        raise PluginError(f"term '{cls.name}': Params must subclass hydrosph.terms.TermParams")

@@ -1,0 +1,294 @@
+"""Config -> plugins -> bodies -> plan -> compiled passes -> time loop -> output."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from . import jit
+from .codegen import compile_pass
+from .errors import ConfigError, InputError, RunError
+from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
+from .scheduler import build_plan
+from .terms import PlanContext
+
+
+class Simulation:
+    """One run: particles, plan and integrator, ready to step.
+
+    Parameters
+    ----------
+    config : a validated RunConfig (see :func:`hydrosph.load_config`).
+    bodies : optional list of :class:`hydrosph.Body`; replaces the config's ``case``.
+    registry : plugin registry; default: built-ins + installed entry points.
+    """
+
+    def __init__(self, config, bodies: list[Body] | None = None, registry=None, plugin_manager=None):
+        if registry is None:
+            from .pluginmanager import default_registry
+
+            plugin_manager, registry = default_registry()
+        self.pm = plugin_manager
+        self.registry = registry
+        self.config = config
+        self.dx = float(config.dx)
+        self.h = config.kernel.h_factor * self.dx
+        self.kernel = registry.kernels[config.kernel.type].obj
+        self.threads = jit.set_threads(config.threads)
+
+        self.geometry = self._geometry(bodies)
+        self.bodies = self.geometry.bodies
+        self.body_names = [b.name for b in self.bodies]
+        self.material_names = [b.material for b in self.bodies]
+        self._fill_particles()
+
+        self.plan = build_plan(config.enabled_terms(), registry)
+        ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names)
+        self.passes = []
+        for p in self.plan.passes:
+            masks = [self._mask(t, p.kind) for t in p.terms]
+            flags = [m is not None for m in masks]
+            consts = [t.cls.constants(t.params, ctx) for t in p.terms]
+            compiled = compile_pass(p, self.plan, self.kernel, flags, [list(c) for c in consts])
+            flat = np.array([float(v) for c in consts for v in c.values()] or [0.0])
+            dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
+            mask_t = tuple(m if m is not None else dummy for m in masks)
+            self.passes.append((compiled, flat, mask_t))
+
+        produced = {f for t in self.plan.terms for f in (*t.cls.writes, *t.cls.accumulates)}
+        self.accumulators = [n for n, s in registry.fields.specs.items()
+                             if s.role == "accumulator" and n in produced]
+        self.integrated = [(s.rate_of, n) for n, s in registry.fields.specs.items()
+                           if s.role == "accumulator" and s.rate_of and n in produced]
+        self.integrator = registry.integrators[config.time.integrator].obj()
+
+        from .neighbours import NeighbourList
+
+        self.nl = NeighbourList(self.kernel.support * self.h, config.neighbours.skin * self.h)
+        self.probe_names = list(self.geometry.probes)
+        self.probe_pids = np.array([self._probe_pid(r) for r in self.geometry.probes.values()],
+                                   dtype=np.int64)
+        self.x0_by_id = self.store.by_id("x")
+        self.rates_current = False
+        self.t = 0.0
+        self.step_count = 0
+        self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
+        for compiled, _, _ in self.passes:
+            self.timings[f"pass:{compiled.pass_.stage}"] = 0.0
+
+    # ------------------------------------------------------------------ set-up
+    def _geometry(self, bodies) -> CaseGeometry:
+        cfg = self.config
+        if bodies is not None:
+            geo = CaseGeometry(bodies=[b.validated() for b in bodies])
+        else:
+            if cfg.case is None:
+                raise ConfigError("case: required (e.g. `case: {type: rubber_rings}`) unless "
+                                  "bodies are given from Python: hydrosph.run(config, bodies=[...])")
+            case_cls = self.registry.cases[cfg.case.type].obj
+            geo = case_cls.build(cfg.case, self.dx)
+            geo.bodies = [b.validated() for b in geo.bodies]
+        names = [b.name for b in geo.bodies]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise InputError(f"body names must be unique; repeated: {', '.join(sorted(dup))}")
+        for b in geo.bodies:
+            if b.material not in cfg.materials:
+                raise ConfigError(
+                    f"materials: body '{b.name}' uses material '{b.material}', which is not "
+                    f"defined; defined: {', '.join(cfg.materials) or 'none'} - add "
+                    f"materials.{b.material}")
+        for name, pc in cfg.probes.items():
+            if pc.body not in names:
+                raise ConfigError(f"probes.{name}.body: unknown body '{pc.body}'; bodies: "
+                                  f"{', '.join(names)}")
+            body = geo.bodies[names.index(pc.body)]
+            k = int(np.argmin(np.sum((body.x - np.asarray(pc.near)) ** 2, axis=1)))
+            geo.probes[name] = ProbeRef(pc.body, k)
+        return geo
+
+    def _fill_particles(self) -> None:
+        n = sum(b.n for b in self.bodies)
+        self.store = ParticleStore(self.registry.fields, n)
+        A = self.store.arrays
+        k = 0
+        self.body_offset = {}
+        for g, b in enumerate(self.bodies):
+            sl = slice(k, k + b.n)
+            self.body_offset[b.name] = k
+            mat = self.config.materials[b.material]
+            props = self.registry.materials[mat.type].obj.properties(mat)
+            for name, value in props.items():
+                A[name][sl] = value
+            A["x"][sl] = b.x
+            A["v"][sl] = b.v
+            A["v"][sl][b.fixed] = 0.0
+            A["rho"][sl] = b.rho if b.rho is not None else props["rho0"]
+            vol = self.dx ** 2 if b.volume is None else b.volume
+            A["m"][sl] = A["rho"][sl] * vol
+            A["group"][sl] = g
+            A["fixed"][sl] = b.fixed
+            k += b.n
+        self.n = n
+        self.fixed_rows = None
+        self._update_fixed_rows()
+
+    def _update_fixed_rows(self) -> None:
+        rows = np.flatnonzero(self.store.arrays["fixed"])
+        self.fixed_rows = rows if rows.size else None
+
+    def _expand(self, name: str, where: str) -> list[int]:
+        groups = [g for g, (b, m) in enumerate(zip(self.body_names, self.material_names))
+                  if name in (b, m)]
+        if not groups:
+            raise ConfigError(f"{where}: unknown body or material '{name}'; bodies: "
+                              f"{', '.join(self.body_names)}; materials: "
+                              f"{', '.join(self.config.materials)}")
+        return groups
+
+    def _mask(self, t, kind: str):
+        key = f"terms.{t.config_key}"
+        G = len(self.bodies)
+        if kind == "pair":
+            if t.params.on is not None and t.name == t.config_key:
+                raise ConfigError(f"{key}.on: '{t.name}' is a pair term; use `between`")
+            if t.params.between is None:
+                return None
+            m = np.zeros((G, G), dtype=np.uint8)
+            for a, b in t.params.between:
+                for ga in self._expand(a, f"{key}.between"):
+                    for gb in self._expand(b, f"{key}.between"):
+                        m[ga, gb] = m[gb, ga] = 1
+            return m
+        if t.params.between is not None and t.name == t.config_key:
+            raise ConfigError(f"{key}.between: '{t.name}' is a particle term; use `on`")
+        sel = t.params.on
+        if sel is None and t.params.between is not None:  # companion of a pair term
+            sel = sorted({n for pair in t.params.between for n in pair})
+        if sel is None:
+            return None
+        m = np.zeros(G, dtype=np.uint8)
+        for name in sel:
+            m[self._expand(name, f"{key}.on")] = 1
+        return m
+
+    def _probe_pid(self, ref: ProbeRef) -> int:
+        if ref.body not in self.body_offset:
+            raise InputError(f"probe on unknown body '{ref.body}'")
+        body = self.bodies[self.body_names.index(ref.body)]
+        if not 0 <= ref.index < body.n:
+            raise InputError(f"probe index {ref.index} outside body '{ref.body}' (n={body.n})")
+        return self.body_offset[ref.body] + ref.index
+
+    # ------------------------------------------------------------------ stepping
+    @property
+    def f(self):
+        return self.store.f
+
+    def evaluate(self) -> None:
+        """Compute every rate (a, drho, dtau, ...) at the current state."""
+        A = self.store.arrays
+        for name in self.accumulators:
+            A[name].fill(0.0)
+        t0 = _time.perf_counter()
+        if self.nl.needs_rebuild(A["x"]):
+            self.nl.build(A["x"])
+        t1 = _time.perf_counter()
+        self.timings["neighbours"] += t1 - t0
+        f = self.store.f
+        r2max = (self.kernel.support * self.h) ** 2
+        for compiled, consts, masks in self.passes:
+            t0 = _time.perf_counter()
+            if compiled.pass_.kind == "pair":
+                compiled.func(self.nl.start, self.nl.nbr, self.h, r2max, f, consts, masks)
+            else:
+                compiled.func(f, consts, masks)
+            self.timings[f"pass:{compiled.pass_.stage}"] += _time.perf_counter() - t0
+        if self.fixed_rows is not None:
+            for name in self.accumulators:
+                if self.registry.fields[name].rate_of in ("v",):
+                    A[name][self.fixed_rows] = 0.0
+        self.rates_current = True
+
+    def prepare_step(self) -> None:
+        """At a step boundary: rebuild (and sort) the neighbour list when particles moved."""
+        x = self.store.arrays["x"]
+        if self.nl.needs_rebuild(x):
+            t0 = _time.perf_counter()
+            if self.config.neighbours.sort:
+                self.store.reorder(self.nl.sort_permutation(x))
+                self._update_fixed_rows()
+            self.nl.build(self.store.arrays["x"])
+            self.timings["neighbours"] += _time.perf_counter() - t0
+
+    def stable_dt(self) -> float:
+        """CFL limit: cfl * min(h / (c0 + |v|max), sqrt(h / |a|max))."""
+        A = self.store.arrays
+        vmax = float(np.sqrt((A["v"] ** 2).sum(axis=1).max()))
+        cmax = float(A["c0"].max())
+        dt = self.h / max(cmax + vmax, 1e-300)
+        if self.rates_current:
+            amax = float(np.sqrt((A["a"] ** 2).sum(axis=1).max()))
+            if amax > 0:
+                dt = min(dt, math.sqrt(self.h / amax))
+        return self.config.time.cfl * dt
+
+    def step(self, dt: float) -> None:
+        self.prepare_step()
+        t0 = _time.perf_counter()
+        self.integrator.step(self, dt)
+        self.timings["integrate"] += _time.perf_counter() - t0
+        self.step_count += 1
+
+    def check_finite(self) -> None:
+        A = self.store.arrays
+        for name in ("x", "v", "rho"):
+            if not np.all(np.isfinite(A[name])):
+                raise RunError(
+                    f"the simulation became unstable at t = {self.t:.6g} s (step "
+                    f"{self.step_count}): non-finite {name}. Reduce time.dt (CFL limit here "
+                    f"~{self.stable_dt():.3g} s) or check the material parameters")
+        if np.any(A["rho"] <= 0):
+            raise RunError(f"non-positive density at t = {self.t:.6g} s (step {self.step_count}); "
+                           f"reduce time.dt")
+
+    # ------------------------------------------------------------------ diagnostics
+    def probe_positions(self) -> np.ndarray:
+        rows = self.store.index_of[self.probe_pids]
+        return self.store.arrays["x"][rows].copy()
+
+    def total_momentum(self) -> np.ndarray:
+        A = self.store.arrays
+        return (A["m"][:, None] * A["v"]).sum(axis=0)
+
+    def integrated_names(self) -> list[tuple[str, str]]:
+        return [("x", "v")] + self.integrated
+
+
+def hook_has_impls(pm, name: str) -> bool:
+    return pm is not None and bool(getattr(pm.hook, name).get_hookimpls())
+
+
+def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
+        overwrite: bool = False, progress: bool | None = None, registry=None):
+    """Run a simulation and return its output as an ``xarray.Dataset``.
+
+    Parameters
+    ----------
+    config : RunConfig from :func:`hydrosph.load_config` (or a path / dict, loaded for you).
+    out : netCDF file to write as the run goes; ``None`` = a temporary file, loaded into memory.
+    bodies : user-built bodies (replace the config's case); see :class:`hydrosph.Body`.
+    overwrite : replace an existing ``out`` (otherwise an existing file is an error).
+    progress : show a progress bar (default: when stderr is a terminal).
+    """
+    from .runner import run_simulation
+
+    if not hasattr(config, "enabled_terms"):
+        from .config import load_config
+
+        config = load_config(config, registry=registry)
+    return run_simulation(config, out=out, bodies=bodies, overwrite=overwrite,
+                          progress=progress, registry=registry)

@@ -1,0 +1,138 @@
+"""The term contract: what a physics plugin declares so the scheduler can compose it.
+
+A term is a class. It declares *what* it does (reads, writes, accumulates, requires) and
+supplies one small jitted function; the framework owns every loop. See docs/plugin-author.md.
+
+Pair terms (stages ``correction`` and ``interaction``) supply::
+
+    @staticmethod
+    @numba.njit(inline="always")
+    def pair(i, j, xij, yij, r, w, gx, gy, f, c):
+        # i, j: particle indices; xij = x_i - x_j; r = |x_ij|; w = W(r, h);
+        # (gx, gy) = grad_i W_ij (KGC-corrected when the plan has a corrector and the term's
+        # ``gradient`` is "corrected"); f: namedtuple of all field arrays; c: the term's constants.
+        return (contribution_0, contribution_1, ...)
+
+The returned floats are, in order, the components of ``writes`` then ``accumulates``. Sums over
+neighbours j go to row i only (gather form: race-free and deterministic). A pair term that
+``writes`` a field may post-process its sums with ``finish(i, sums, f, c) -> tuple``.
+
+Particle terms (stages ``state``, ``constitutive``, ``external``) supply
+``particle(i, f, c) -> tuple`` and may read row i of any available field.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .fields import FieldSpec
+
+#: The fixed stages of one evaluation of the rates, in execution order, with their loop kind.
+#: Terms of one pair stage share a single pass over the neighbour list.
+STAGES: tuple[tuple[str, str], ...] = (
+    ("correction", "pair"),      # kernel corrections (KGC matrix) from positions only
+    ("state", "particle"),       # equations of state, stress-derived per-particle quantities
+    ("interaction", "pair"),     # every pairwise sum: continuity, momentum, gradients, repulsion
+    ("constitutive", "particle"),  # rates from gradients (Jaumann stress rate)
+    ("external", "particle"),    # body forces (gravity), per-particle sources
+)
+STAGE_KIND = dict(STAGES)
+STAGE_ORDER = {name: k for k, (name, _) in enumerate(STAGES)}
+
+
+class TermParams(BaseModel):
+    """Base of every term's parameter model (frozen, unknown keys rejected).
+
+    ``enabled`` toggles the term; ``between`` (pair terms) / ``on`` (particle terms) restrict it
+    to bodies or materials by name.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    enabled: bool = Field(True, description="include this term in the plan")
+    between: list[tuple[str, str]] | None = Field(
+        None,
+        description="pair terms only: act only between these (body or material) name pairs, "
+        "in both orders; null = between all particles",
+    )
+    on: list[str] | None = Field(
+        None,
+        description="particle terms only: act only on these bodies or materials; null = all",
+    )
+
+
+class Term:
+    """Base class of force terms / correctors. Subclass :class:`PairTerm` or :class:`ParticleTerm`."""
+
+    name: ClassVar[str] = ""
+    stage: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    equations: ClassVar[str] = ""  # e.g. "Eq 11" of Liu, Shao & Li (2013)
+    reads: ClassVar[tuple[str, ...]] = ()
+    writes: ClassVar[tuple[str, ...]] = ()
+    accumulates: ClassVar[tuple[str, ...]] = ()
+    requires: ClassVar[tuple[str, ...]] = ()
+    provides: ClassVar[tuple[str, ...]] = ()
+    #: New fields this term introduces into the catalogue.
+    fields: ClassVar[tuple[FieldSpec, ...]] = ()
+    #: Terms enabled together with this one, sharing its params (not configurable on their own).
+    companions: ClassVar[tuple[type["Term"], ...]] = ()
+    Params: ClassVar[type[TermParams]] = TermParams
+
+    # --- constants handed to the jitted body --------------------------------------------
+    @classmethod
+    def constants(cls, params: TermParams, ctx: "PlanContext") -> dict[str, float]:
+        """Numbers the jitted body needs, as a name -> float mapping.
+
+        The default passes every numeric parameter. Override to add derived values (e.g. W(dx)).
+        They reach the body as a namedtuple ``c`` (``c.alpha``) at run time, so changing a value
+        never recompiles (the names are part of the generated code, the values are not).
+        """
+        out = {}
+        for key, value in params.model_dump().items():
+            if key in ("enabled",):
+                continue
+            if isinstance(value, bool):
+                out[key] = float(value)
+            elif isinstance(value, (int, float)):
+                out[key] = float(value)
+        return out
+
+    @classmethod
+    def kind(cls) -> str:
+        return STAGE_KIND[cls.stage]
+
+    @classmethod
+    def describe(cls) -> str:
+        return (cls.description or (cls.__doc__ or "").strip().splitlines()[0]
+                if (cls.description or cls.__doc__) else "")
+
+
+class PairTerm(Term):
+    """A term summed over neighbour pairs. Supply ``pair`` (and optionally ``finish``)."""
+
+    #: "corrected": use the KGC-corrected gradient when the plan has a corrector (else plain);
+    #: "plain": always the uncorrected kernel gradient.
+    gradient: ClassVar[str] = "corrected"
+    pair: ClassVar[Any] = None
+    finish: ClassVar[Any] = None
+
+
+class ParticleTerm(Term):
+    """A term evaluated once per particle. Supply ``particle``."""
+
+    particle: ClassVar[Any] = None
+
+
+
+class PlanContext:
+    """What a term may consult when packing constants: resolution, kernel, materials, bodies."""
+
+    def __init__(self, dx: float, h: float, kernel, materials: dict, body_names: list[str]):
+        self.dx = dx
+        self.h = h
+        self.kernel = kernel
+        self.materials = materials
+        self.body_names = body_names

@@ -1,0 +1,61 @@
+"""Monaghan artificial viscosity, Eq 18 (the Pi_ab term of Eq 17):
+
+    Pi_ij = (-alpha c_ij phi_ij + beta phi_ij^2) / rho_ij    if v_ij . x_ij < 0
+    Pi_ij = 0                                              otherwise
+    phi_ij = h v_ij . x_ij / (r_ij^2 + (0.1 h)^2),  c_ij, rho_ij: pair means
+
+(the paper's Eq 18b repeats "< 0": the second case is v_ij . x_ij >= 0). It enters the
+momentum equation like a pressure: dv_i/dt -= sum_j m_j Pi_ij grad_i W_ij, so it is
+antisymmetric and conserves momentum.
+"""
+
+import numba
+from pydantic import Field
+
+from hydrosph.pluginmanager import hookimpl
+from hydrosph.terms import PairTerm, PlanContext, TermParams
+
+
+class ArtificialViscosityParams(TermParams):
+    alpha: float = Field(1.0, ge=0.0, le=10.0, description="linear coefficient alpha_Pi [1]")
+    beta: float = Field(1.0, ge=0.0, le=10.0, description="quadratic coefficient beta_Pi [1]")
+    eta: float = Field(0.1, gt=0.0, le=1.0,
+                       description="singularity guard varphi = eta * h [1] (paper: 0.1)")
+
+
+@numba.njit(inline="always")
+def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
+    v = f.v
+    vx = v[i, 0] - v[j, 0]
+    vy = v[i, 1] - v[j, 1]
+    vr = vx * xij + vy * yij
+    if vr >= 0.0:
+        return (0.0, 0.0)                                    # (Eq 18b)
+    phi = c.h * vr / (r * r + c.eta2)
+    cij = 0.5 * (f.c0[i] + f.c0[j])
+    rhoij = 0.5 * (f.rho[i] + f.rho[j])
+    pi = (-c.alpha * cij * phi + c.beta * phi * phi) / rhoij  # (Eq 18a)
+    mj = f.m[j]
+    return (-mj * pi * gx, -mj * pi * gy)
+
+
+class ArtificialViscosity(PairTerm):
+    """Monaghan artificial viscosity (Eq 18)."""
+
+    name = "artificial_viscosity"
+    stage = "interaction"
+    equations = "Eq 17-18"
+    reads = ("v", "rho", "c0", "m")
+    accumulates = ("a",)
+    Params = ArtificialViscosityParams
+    pair = staticmethod(_pair)
+
+    @classmethod
+    def constants(cls, params, ctx: PlanContext):
+        return {"alpha": params.alpha, "beta": params.beta, "h": ctx.h,
+                "eta2": (params.eta * ctx.h) ** 2}
+
+
+@hookimpl
+def hydrosph_register_terms(registry):
+    registry.add_term(ArtificialViscosity)

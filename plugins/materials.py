@@ -1,0 +1,56 @@
+"""Material models. A material turns its YAML parameters into per-particle properties.
+
+elastic_solid: rho0, K (or c0) and G; c0 = sqrt(K / rho0) (Eq 8). Deviatoric stress follows
+Hooke's law with the Jaumann rate (term ``jaumann``, Eq 5-7), using the field ``G``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from hydrosph.fields import FieldSpec
+from hydrosph.pluginmanager import hookimpl
+
+
+class ElasticSolidParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    type: Literal["elastic_solid"] = "elastic_solid"
+    density: float = Field(gt=0, le=1e5, description="reference density rho0 [kg m-3]")
+    shear_modulus: float = Field(ge=0, le=1e13, description="shear modulus G [Pa]")
+    bulk_modulus: float | None = Field(None, gt=0, le=1e13,
+                                       description="bulk modulus K [Pa]; c0 = sqrt(K/rho0)")
+    sound_speed: float | None = Field(None, gt=0, le=1e5,
+                                      description="sound speed c0 [m s-1] (instead of bulk_modulus)")
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.bulk_modulus is None) == (self.sound_speed is None):
+            raise ValueError("give exactly one of bulk_modulus [Pa] or sound_speed [m s-1]")
+        return self
+
+    @property
+    def c0(self) -> float:
+        if self.sound_speed is not None:
+            return self.sound_speed
+        return math.sqrt(self.bulk_modulus / self.density)
+
+
+class ElasticSolid:
+    """Linear elastic solid (Eq 5-8)."""
+
+    type = "elastic_solid"
+    Params = ElasticSolidParams
+    fields = (FieldSpec("G", "Pa", "shear modulus of the material", role="state"),)
+
+    @staticmethod
+    def properties(params: ElasticSolidParams) -> dict[str, float]:
+        return {"rho0": params.density, "c0": params.c0, "G": params.shear_modulus}
+
+
+@hookimpl
+def hydrosph_register_materials(registry):
+    registry.add_material(ElasticSolid)

@@ -1,0 +1,104 @@
+"""Coarse rubber-rings runs (dx = 1 mm): the physics of paper section 3.1 and the output contract."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import hydrosph
+
+RINGS = "configs/rubber_rings.yaml"
+
+
+@pytest.fixture(scope="module")
+def coarse(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rings") / "rings.nc"
+    cfg = hydrosph.load_config(RINGS, overrides=[
+        "dx=0.001", "time.dt=2e-7", "time.t_end=1.6e-3", "output.every=1e-4",
+        "output.probe_every=1e-5"])
+    ds = hydrosph.run(cfg, out=out, progress=False)
+    yield ds
+    ds.close()
+
+
+def test_output_contract(coarse):
+    ds = coarse
+    assert set(ds.dims) >= {"time", "particle", "space", "component", "probe", "probe_time"}
+    assert list(ds.space.values) == ["x", "y"]
+    assert list(ds.component.values) == ["xx", "xy", "yy"]
+    assert list(ds.probe.values) == ["A", "B"]
+    assert set(np.unique(ds.body.values)) == {"ring_left", "ring_right"}
+    assert set(np.unique(ds.material.values)) == {"rubber"}
+    expected = {"position": ("time", "particle", "space"), "velocity": ("time", "particle", "space"),
+                "density": ("time", "particle"), "pressure": ("time", "particle"),
+                "deviatoric_stress": ("time", "particle", "component"),
+                "probe_position": ("probe_time", "probe", "space"),
+                "probe_displacement": ("probe_time", "probe", "space")}
+    for name, dims in expected.items():
+        assert ds[name].dims == dims
+        assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
+    for name in ds.data_vars:
+        assert "long_name" in ds[name].attrs
+    assert ds.time.attrs["units"] == "s" and ds.probe_time.attrs["units"] == "s"
+    assert ds.sizes["particle"] == 4400 or 4300 < ds.sizes["particle"] < 4500
+    for key in ("config", "plan", "terms", "dx", "h", "dt", "hydrosph_version"):
+        assert key in ds.attrs
+    assert "artificial_stress" in ds.attrs["terms"] and "kgc" in ds.attrs["terms"]
+    assert hydrosph.load_config(__import__("yaml").safe_load(ds.attrs["config"])).dx == 0.001
+    assert ds.attrs["status"] == "completed"
+    assert np.isclose(ds.time.values[-1], 1.6e-3) and ds.sizes["time"] == 17
+
+
+def test_probes_are_antisymmetric(coarse):
+    d = coarse.probe_displacement
+    a, b = d.sel(probe="A").values, d.sel(probe="B").values
+    scale = np.abs(a[:, 0]).max()
+    assert scale > 3e-3  # the contact side is pushed in by millimetres
+    assert np.abs(a[:, 0] + b[:, 0]).max() < 0.02 * scale
+    assert np.abs(a[:, 1] + b[:, 1]).max() < 0.02 * scale
+
+
+def test_impact_deformation_and_rebound(coarse):
+    ds = coarse
+    left = ds.body.values == "ring_left"
+    x = ds.position.values
+    width = np.ptp(x[:, left, 0], axis=1)
+    height = np.ptp(x[:, left, 1], axis=1)
+    assert width.min() < 0.8 * width[0]       # flattened horizontally
+    assert height.max() > 1.2 * height[0]     # elongated vertically
+    gap = x[:, ~left, 0].min(axis=1) - x[:, left, 0].max(axis=1)
+    assert gap.min() < 0.0015                 # contact
+    assert gap[-1] > 0.003 and gap[-1] > gap[-3]  # separated again, and still separating
+    v = ds.velocity.values
+    assert v[-1, left, 0].mean() < -1.0 and v[-1, ~left, 0].mean() > 1.0  # moving apart
+
+
+def test_total_momentum_stays_zero(coarse):
+    m = coarse.mass.values
+    v = coarse.velocity.values
+    P = (m[None, :, None] * v).sum(axis=1)
+    ring_p = m[coarse.body.values == "ring_left"].sum() * 50.0
+    assert np.abs(P).max() < 1e-6 * ring_p
+
+
+def test_two_identical_runs_are_bit_identical(tmp_path):
+    over = ["dx=0.002", "time.dt=2e-7", "time.t_end=4e-5", "output.every=1e-5"]
+    ds1 = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "a.nc")
+    ds2 = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "b.nc")
+    for name in ds1.data_vars:
+        assert np.array_equal(ds1[name].values, ds2[name].values), name
+    ds1.close(), ds2.close()
+
+
+@pytest.mark.parametrize("term", ["kgc", "eos", "continuity", "momentum", "velocity_gradient",
+                                  "jaumann", "artificial_viscosity", "artificial_stress"])
+def test_every_term_can_be_toggled_off(term, tmp_path):
+    over = ["dx=0.004", "time.dt=2e-7", "time.t_end=2e-6", "output.every=1e-6",
+            f"terms.{term}.enabled=false"]
+    try:
+        ds = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "t.nc")
+    except hydrosph.PlanError as exc:  # refused with a reason that names the field
+        assert "reads field" in str(exc) and f"terms." in str(exc)
+        return
+    assert term not in ds.attrs["terms"].split(", ")
+    assert np.isfinite(ds.position.values).all()
+    ds.close()

@@ -1,0 +1,119 @@
+"""Naive O(N^2) NumPy references for every term, written straight from the paper's equations.
+
+Deliberately independent of the engine: all-pairs broadcasting, no neighbour list, no numba.
+"""
+
+import math
+
+import numpy as np
+
+CS = 10.0 / (7.0 * math.pi)
+
+
+def cubic(r, h):
+    q = r / h
+    s = CS / h**2
+    w = np.where(q < 1, s * (1 - 1.5 * q**2 + 0.75 * q**3),
+                 np.where(q < 2, s * 0.25 * (2 - q) ** 3, 0.0))
+    dw = np.where(q < 1, s / h * (-3 * q + 2.25 * q**2),
+                  np.where(q < 2, -0.75 * s / h * (2 - q) ** 2, 0.0))
+    return w, dw
+
+
+def pairs(x, h):
+    """xij[i, j] = x_i - x_j, r, W, grad_i W (n, n, 2), self pairs zeroed."""
+    xij = x[:, None, :] - x[None, :, :]
+    r = np.sqrt((xij**2).sum(-1))
+    w, dw = cubic(r, h)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.where(r[..., None] > 0, dw[..., None] * xij / r[..., None], 0.0)
+    np.fill_diagonal(w, 0.0)
+    return xij, r, w, g
+
+
+def kgc_matrix(x, m, rho, h, min_det=0.1):
+    """L_i = [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1 (Eq 16), identity where det < min_det."""
+    xij, r, w, g = pairs(x, h)
+    V = m / rho
+    # M[i, k, l] = sum_j V_j x_ji,l g_ij,k
+    M = np.einsum("j,ijl,ijk->ikl", V, -xij, g)
+    L = np.empty_like(M)
+    for i in range(len(x)):
+        if np.linalg.det(M[i]) < min_det:
+            L[i] = np.eye(2)
+        else:
+            L[i] = np.linalg.inv(M[i])
+    return L
+
+
+def corrected(g, L):
+    """grad^C_i W_ij = L_i grad_i W_ij (Eq 15)."""
+    return np.einsum("ikl,ijl->ijk", L, g)
+
+
+def continuity(x, v, m, g):
+    vij = v[:, None, :] - v[None, :, :]
+    return np.einsum("j,ijk,ijk->i", m, vij, g)  # Eq 11
+
+
+def momentum(p, tau, rho, m, g):
+    n = len(p)
+    sig = np.zeros((n, 2, 2))
+    sig[:, 0, 0] = tau[:, 0] - p
+    sig[:, 0, 1] = sig[:, 1, 0] = tau[:, 1]
+    sig[:, 1, 1] = tau[:, 2] - p
+    s = sig / rho[:, None, None] ** 2
+    S = s[:, None] + s[None, :]  # (n, n, 2, 2)
+    return np.einsum("j,ijkl,ijl->ik", m, S, g)  # Eq 12
+
+
+def artificial_viscosity(x, v, rho, c0, m, h, g, alpha, beta, eta=0.1):
+    xij = x[:, None, :] - x[None, :, :]
+    vij = v[:, None, :] - v[None, :, :]
+    vr = (vij * xij).sum(-1)
+    r2 = (xij**2).sum(-1)
+    phi = h * vr / (r2 + (eta * h) ** 2)
+    cij = 0.5 * (c0[:, None] + c0[None, :])
+    rij = 0.5 * (rho[:, None] + rho[None, :])
+    Pi = np.where(vr < 0, (-alpha * cij * phi + beta * phi**2) / rij, 0.0)  # Eq 18
+    return -np.einsum("j,ij,ijk->ik", m, Pi, g)
+
+
+def artificial_stress_tensor(p, tau, rho, e):
+    """R via a NumPy eigen-decomposition of sigma (independent of Eq 20-26's angle formulas)."""
+    n = len(p)
+    R = np.zeros((n, 3))
+    for i in range(n):
+        sig = np.array([[tau[i, 0] - p[i], tau[i, 1]], [tau[i, 1], tau[i, 2] - p[i]]])
+        lam, vec = np.linalg.eigh(sig)
+        rb = np.where(lam > 0, -e * lam / rho[i] ** 2, 0.0)
+        Rm = vec @ np.diag(rb) @ vec.T
+        R[i] = Rm[0, 0], Rm[0, 1], Rm[1, 1]
+    return R
+
+
+def artificial_stress(R, m, w, g, wdx, q):
+    f = (w / wdx) ** q
+    Rs = R[:, None, :] + R[None, :, :]
+    ax = np.einsum("j,ij,ij->i", m, f, Rs[..., 0] * g[..., 0] + Rs[..., 1] * g[..., 1])
+    ay = np.einsum("j,ij,ij->i", m, f, Rs[..., 1] * g[..., 0] + Rs[..., 2] * g[..., 1])
+    return np.column_stack([ax, ay])  # Eq 19
+
+
+def velocity_gradient(v, m, rho, g):
+    V = m / rho
+    vji = v[None, :, :] - v[:, None, :]
+    G = np.einsum("j,ijk,ijl->ikl", V, vji, g)
+    return G.reshape(len(v), 4)  # xx, xy, yx, yy
+
+
+def jaumann(grad_v, tau, G):
+    out = np.zeros_like(tau)
+    for i in range(len(tau)):
+        gv = grad_v[i].reshape(2, 2)
+        D = 0.5 * (gv + gv.T)
+        W = 0.5 * (gv - gv.T)
+        T = np.array([[tau[i, 0], tau[i, 1]], [tau[i, 1], tau[i, 2]]])
+        rate = 2 * G[i] * (D - np.eye(2) * np.trace(D) / 3) + T @ W.T + W @ T  # Eq 5
+        out[i] = rate[0, 0], rate[0, 1], rate[1, 1]
+    return out

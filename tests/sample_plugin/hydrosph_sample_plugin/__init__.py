@@ -1,0 +1,1 @@
+"""Sample third-party hydrosph plugin (see docs/plugin-author.md)."""

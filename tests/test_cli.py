@@ -1,0 +1,87 @@
+"""CLI contract: exit codes, one-line errors without tracebacks, never overwrite results."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hydrosph.cli import main
+
+ROOT = Path(__file__).parent.parent
+RINGS = str(ROOT / "configs" / "rubber_rings.yaml")
+TINY = ["--set", "dx=0.004", "--set", "time.t_end=2e-6", "--set", "time.dt=5e-7",
+        "--set", "output.every=1e-6"]
+
+
+def test_validate_ok(capsys):
+    assert main(["validate", RINGS]) == 0
+    assert "valid" in capsys.readouterr().out
+
+
+def test_invalid_config_exit_2_names_field(capsys):
+    assert main(["validate", RINGS, "--set", "time.dt=-1"]) == 2
+    err = capsys.readouterr().err
+    assert "time.dt" in err and "Traceback" not in err
+
+
+def test_plan_refusal_exit_2(capsys):
+    assert main(["plan", RINGS, "--set", "terms.eos.enabled=false"]) == 2
+    err = capsys.readouterr().err
+    assert "'p'" in err and "eos" in err
+
+
+def test_plan_prints_passes(capsys):
+    assert main(["plan", RINGS, "--set", "dx=0.002"]) == 0
+    out = capsys.readouterr().out
+    assert "ring_left" in out and "interaction [pair pass]" in out and "tau <- dtau" in out
+
+
+def test_schema_is_json(capsys):
+    assert main(["schema"]) == 0
+    assert "properties" in json.loads(capsys.readouterr().out)
+
+
+def test_plugins_lists_everything(capsys):
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    for name in ("kgc", "artificial_stress", "elastic_solid", "rubber_rings", "wendland_c2",
+                 "leapfrog"):
+        assert name in out
+
+
+def test_run_never_overwrites_without_flag(tmp_path, capsys):
+    out = tmp_path / "r.nc"
+    out.write_text("precious")
+    assert main(["run", RINGS, "-o", str(out), "-q", *TINY]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert out.read_text() == "precious"
+    # an invalid config with --overwrite must not touch the file either
+    assert main(["run", RINGS, "-o", str(out), "--overwrite", "-q", "--set", "dx=-1"]) == 2
+    assert out.read_text() == "precious"
+    assert main(["run", RINGS, "-o", str(out), "--overwrite", "-q", *TINY]) == 0
+    assert out.read_bytes()[:4] == b"\x89HDF"
+
+
+def test_missing_output_folder_exit_2(tmp_path, capsys):
+    assert main(["run", RINGS, "-o", str(tmp_path / "no" / "r.nc"), "-q", *TINY]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_unstable_run_exit_1_and_keeps_partial_file(tmp_path, capsys):
+    out = tmp_path / "blowup.nc"
+    rc = main(["run", RINGS, "-o", str(out), "-q", "--set", "dx=0.004", "--set", "time.dt=2e-4",
+               "--set", "time.t_end=2e-2", "--set", "output.every=2e-4"])
+    assert rc == 1
+    assert "unstable" in capsys.readouterr().err
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["status"] == "failed"
+
+
+def test_console_script_installed():
+    res = subprocess.run([sys.executable, "-m", "hydrosph.cli", "--version"], capture_output=True,
+                         text=True)
+    assert res.returncode == 0 and "hydrosph" in res.stdout

@@ -1,0 +1,69 @@
+"""Physical properties: KGC consistency, momentum conservation, objectivity."""
+
+import numpy as np
+import pytest
+
+import naive
+from conftest import DX, H_FACTOR, disordered, evaluate
+
+H = H_FACTOR * DX
+
+
+def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
+    bodies, x, v, rho, tau = disordered(seed=7, jitter=0.35)
+    A = np.array([[1.3, -0.4], [0.7, 2.1]])  # v = A x + b: grad v = A everywhere
+    v_lin = x @ A.T + np.array([0.2, -0.1])
+    bodies[0].v = v_lin
+    interior = np.all((x > 2.5 * DX) & (x < 10.5 * DX), axis=1)
+    sim = evaluate({"kgc": {}, "velocity_gradient": {}}, bodies)
+    with_kgc = sim.store.arrays["grad_v"]
+    corrected = ~np.all(sim.store.arrays["L"] == [1.0, 0.0, 0.0, 1.0], axis=1)
+    plain = evaluate({"velocity_gradient": {}}, bodies).store.arrays["grad_v"]
+    err_kgc = np.abs(with_kgc[corrected] - A.ravel()).max()
+    err_plain = np.abs(plain[interior] - A.ravel()).max()
+    # only corner particles (det below min_determinant) fall back to the plain gradient
+    assert corrected.sum() >= len(x) - 8 and corrected[interior].all()
+    assert err_kgc < 1e-10  # round-off, at every corrected particle (edges included)
+    assert err_plain > 0.05  # disordered particles: plain SPH is visibly off even inside
+
+
+def test_kgc_falls_back_to_identity_for_isolated_particles():
+    bodies, x, v, rho, tau = disordered(seed=2)
+    import hydrosph
+
+    lone = hydrosph.Body("lone", "solid", np.array([[5.0, 5.0]]))
+    sim = evaluate({"kgc": {}, "continuity": {}}, bodies + [lone])
+    assert np.array_equal(sim.store.arrays["L"][-1], [1.0, 0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_symmetric_terms_conserve_momentum_without_kgc(seed):
+    bodies, x, v, rho, tau = disordered(seed=seed, two_bodies=True)
+    sim = evaluate({"eos": {}, "momentum": {}, "artificial_viscosity": {},
+                    "artificial_stress": {}}, bodies, tau=tau)
+    m = sim.store.arrays["m"]
+    a = sim.store.arrays["a"]
+    total = (m[:, None] * a).sum(axis=0)
+    scale = (m[:, None] * np.abs(a)).sum(axis=0)
+    assert np.all(np.abs(total) < 1e-13 * scale)
+    assert np.all(scale > 0)
+
+
+def test_rigid_rotation_creates_no_deviatoric_stress():
+    bodies, x, v, rho, tau = disordered(seed=3)
+    omega = 40.0
+    c = x.mean(axis=0)
+    bodies[0].v = omega * np.column_stack([-(x[:, 1] - c[1]), x[:, 0] - c[0]])
+    sim = evaluate({"kgc": {}, "velocity_gradient": {}, "jaumann": {}}, bodies)
+    corrected = ~np.all(sim.store.arrays["L"] == [1.0, 0.0, 0.0, 1.0], axis=1)
+    assert corrected.sum() >= len(x) - 8
+    dtau = sim.store.arrays["dtau"][corrected]
+    assert np.abs(dtau).max() < 1e-6 * 2 * 1e6 * omega  # round-off relative to 2 G omega
+    # an existing stress is only rotated: d tau/dt = tau W^T + W tau, trace-free change
+    sim2 = evaluate({"kgc": {}, "velocity_gradient": {}, "jaumann": {}}, bodies,
+                    tau=np.tile([3e4, 1e4, -2e4], (len(x), 1)))
+    d = sim2.store.arrays["dtau"]
+    ref = naive.jaumann(np.tile([0.0, -omega, omega, 0.0], (len(x), 1)),
+                        np.tile([3e4, 1e4, -2e4], (len(x), 1)), np.full(len(x), 1e6))
+    np.testing.assert_allclose(d[corrected], ref[corrected], atol=1e-6 * np.abs(ref).max())
+    np.testing.assert_allclose(d[corrected, 0] + d[corrected, 2], 0.0, atol=1e-6 * np.abs(ref).max())

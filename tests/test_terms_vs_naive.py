@@ -1,0 +1,101 @@
+"""Every pair/particle term against the naive O(N^2) NumPy reference on disordered particles."""
+
+import numpy as np
+import pytest
+
+import naive
+from conftest import DX, H_FACTOR, disordered, evaluate
+from hydrosph.plugins.kernels import CubicSpline
+
+H = H_FACTOR * DX
+C0 = 50.0
+RHO0 = 1000.0
+
+
+def setup(kgc, tau_on=True, seed=1):
+    bodies, x, v, rho, tau = disordered(seed=seed)
+    m = rho * DX**2
+    _, r, w, g = naive.pairs(x, H)
+    if kgc:
+        L = naive.kgc_matrix(x, m, rho, H)
+        g = naive.corrected(g, L)
+    return bodies, x, v, rho, (tau if tau_on else None), m, w, g
+
+
+def terms(*names, kgc=False, **params):
+    out = {n: {"enabled": True, **params.get(n, {})} for n in names}
+    if kgc:
+        out["kgc"] = {"enabled": True}
+    return out
+
+
+@pytest.mark.parametrize("kgc", [False, True])
+def test_continuity(kgc):
+    bodies, x, v, rho, tau, m, w, g = setup(kgc)
+    sim = evaluate(terms("continuity", kgc=kgc), bodies)
+    ref = naive.continuity(x, v, m, g)
+    np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
+
+
+@pytest.mark.parametrize("kgc", [False, True])
+def test_momentum(kgc):
+    bodies, x, v, rho, tau, m, w, g = setup(kgc)
+    sim = evaluate(terms("eos", "momentum", kgc=kgc), bodies, tau=tau)
+    p = C0**2 * (rho - RHO0)
+    np.testing.assert_allclose(sim.store.arrays["p"], p, rtol=1e-12)
+    ref = naive.momentum(p, tau, rho, m, g)
+    np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
+
+
+@pytest.mark.parametrize("kgc", [False, True])
+def test_artificial_viscosity(kgc):
+    bodies, x, v, rho, tau, m, w, g = setup(kgc)
+    sim = evaluate(terms("artificial_viscosity", kgc=kgc,
+                         artificial_viscosity={"alpha": 0.7, "beta": 1.3}), bodies)
+    ref = naive.artificial_viscosity(x, v, rho, np.full(len(x), C0), m, H, g, 0.7, 1.3)
+    assert abs(ref).max() > 0
+    np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
+
+
+@pytest.mark.parametrize("kgc", [False, True])
+def test_artificial_stress(kgc):
+    bodies, x, v, rho, tau, m, w, g = setup(kgc)
+    sim = evaluate(terms("eos", "artificial_stress", kgc=kgc,
+                         artificial_stress={"e": 0.3, "q": 4.0}), bodies, tau=tau)
+    p = C0**2 * (rho - RHO0)
+    R = naive.artificial_stress_tensor(p, tau, rho, 0.3)
+    np.testing.assert_allclose(sim.store.arrays["R"], R, rtol=1e-9, atol=1e-12 * abs(R).max())
+    assert (R != 0).any()
+    wdx = CubicSpline.w(DX, H)
+    ref = naive.artificial_stress(R, m, w, g, wdx, 4.0)
+    np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-8, atol=1e-9 * abs(ref).max())
+
+
+@pytest.mark.parametrize("kgc", [False, True])
+def test_velocity_gradient_and_jaumann(kgc):
+    bodies, x, v, rho, tau, m, w, g = setup(kgc)
+    sim = evaluate(terms("velocity_gradient", "jaumann", kgc=kgc), bodies, tau=tau)
+    gv = naive.velocity_gradient(v, m, rho, g)
+    np.testing.assert_allclose(sim.store.arrays["grad_v"], gv, rtol=1e-9, atol=1e-9 * abs(gv).max())
+    ref = naive.jaumann(gv, tau, np.full(len(x), 1e6))
+    np.testing.assert_allclose(sim.store.arrays["dtau"], ref, rtol=1e-8, atol=1e-9 * abs(ref).max())
+
+
+def test_kgc_matrix():
+    bodies, x, v, rho, tau, m, w, g = setup(False)
+    sim = evaluate(terms("continuity", kgc=True), bodies)
+    L = naive.kgc_matrix(x, m, rho, H)
+    np.testing.assert_allclose(sim.store.arrays["L"], L.reshape(-1, 4), rtol=1e-9, atol=1e-12)
+
+
+def test_between_restricts_pairs_to_selected_bodies():
+    bodies, x, v, rho, tau = disordered(seed=5, two_bodies=True)
+    m = rho * DX**2
+    _, r, w, g = naive.pairs(x, H)
+    na = bodies[0].n
+    sim = evaluate({"continuity": {"between": [["a", "soft"]]}}, bodies)  # body a - material soft
+    mask = np.zeros((len(x), len(x)))
+    mask[:na, na:] = mask[na:, :na] = 1
+    ref = naive.continuity(x, v, m, g * mask[..., None])
+    np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
+    assert (sim.store.arrays["drho"][:na] != 0).any()
