@@ -54,6 +54,7 @@ import json
 import os
 import platform
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -157,6 +158,50 @@ def package_versions(py):
     return vers
 
 
+def _cpu_stat():
+    """(busy, steal) CPU seconds of the whole machine from /proc/stat."""
+    try:
+        with open("/proc/stat") as fh:
+            f = [int(v) for v in fh.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    tck = os.sysconf("SC_CLK_TCK")
+    f += [0] * (8 - len(f))
+    busy = f[0] + f[1] + f[2] + f[5] + f[6]   # user nice system irq softirq
+    return busy / tck, f[7] / tck
+
+
+def _children_cpu():
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def wait_for_idle(max_wait, max_load, interval=2.0, quiet_samples=3):
+    """Wait (at most max_wait s) until other processes use < max_load cores
+    for `quiet_samples` consecutive intervals. Returns seconds waited."""
+    t0 = time.time()
+    quiet = 0
+    prev = _cpu_stat()
+    if prev is None or max_wait <= 0:
+        return 0.0
+    warned = False
+    while time.time() - t0 < max_wait:
+        time.sleep(interval)
+        cur = _cpu_stat()
+        load = (cur[0] - prev[0]) / interval
+        prev = cur
+        quiet = quiet + 1 if load < max_load else 0
+        if quiet >= quiet_samples:
+            break
+        if not warned:
+            log("machine busy (%.2f cores used by others); waiting up to "
+                "%.0f s for it to go idle" % (load, max_wait))
+            warned = True
+    else:
+        log("machine still busy after %.0f s; measuring anyway" % max_wait)
+    return time.time() - t0
+
+
 def _log_block(text, header):
     """Text of the dashed block following `header` in PySPH's log."""
     m = re.search(re.escape(header) + r"\s*\n-+\n(.*?)\n-+", text, re.S)
@@ -169,9 +214,16 @@ def run_once(py, threads, steps, extra_args, keep_dir=None):
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     cmd = [py, "-m", EXAMPLE, "--openmp", "--max-steps", str(steps),
            "--disable-output", "-q", "-d", outdir] + list(extra_args)
-    t0 = time.time()
+    st0, ch0, t0 = _cpu_stat(), _children_cpu(), time.time()
     r = subprocess.run(cmd, env=env, capture_output=True, text=True)
     total = time.time() - t0
+    st1, ch1 = _cpu_stat(), _children_cpu()
+    own = ch1 - ch0
+    # cores' worth of CPU used by *other* processes while this run ran:
+    # the benchmark is only meaningful when this is ~0
+    foreign = (max(0.0, (st1[0] - st0[0]) - own) / total
+               if st0 and st1 else None)
+    steal = (st1[1] - st0[1]) / total if st0 and st1 else None
     try:
         if r.returncode != 0:
             sys.stderr.write(r.stdout + r.stderr)
@@ -202,6 +254,9 @@ def run_once(py, threads, steps, extra_args, keep_dir=None):
             "seconds": float(info["cpu_time"]),
             "setup_seconds": float(setup.group(1)) if setup else None,
             "process_seconds": total,
+            "cores_used": own / total,
+            "foreign_load_cores": foreign,
+            "steal_cores": steal,
             "integrator": _log_block(logtext, "Using integrator:"),
             "kernel": _log_block(logtext, "Using kernel:"),
             "nnps": _log_block(logtext, "Using nnps:"),
@@ -255,6 +310,12 @@ def main(argv=None):
                    metavar="ARG",
                    help="extra argument passed to the example "
                         "(repeatable), e.g. --pysph-arg=--nnps=sfc")
+    p.add_argument("--wait-idle", type=float, default=120.0, metavar="S",
+                   help="before each timed run wait up to S seconds until "
+                        "other processes use < --idle-load cores (0: don't "
+                        "wait; default: %(default)s)")
+    p.add_argument("--idle-load", type=float, default=0.2, metavar="CORES",
+                   help="threshold for --wait-idle (default: %(default)s)")
     p.add_argument("--json", action="store_true",
                    help="also print one JSON line with all results")
     args = p.parse_args(argv)
@@ -287,22 +348,35 @@ def main(argv=None):
     for nt in threads:
         runs = []
         for i in range(args.repeats):
+            wait_for_idle(args.wait_idle, args.idle_load)
             r = run_once(py, nt, args.steps, args.pysph_arg,
                          keep("t%d_r%d" % (nt, i)))
             r["psps"] = r["particles"] * r["steps"] / r["seconds"]
             log("threads=%d run %d/%d: %d steps in %.2f s -> %.4g "
-                "particle-steps/s" % (nt, i + 1, args.repeats, r["steps"],
-                                      r["seconds"], r["psps"]))
+                "particle-steps/s (own %.2f cores, others %.2f cores)"
+                % (nt, i + 1, args.repeats, r["steps"], r["seconds"],
+                   r["psps"], r["cores_used"], r["foreign_load_cores"] or 0))
+            if (r["foreign_load_cores"] or 0) > args.idle_load:
+                log("WARNING: other processes used %.2f cores during this "
+                    "run; its time is inflated" % r["foreign_load_cores"])
             runs.append(r)
         med = statistics.median(r["seconds"] for r in runs)
+        best = min(r["seconds"] for r in runs)
         first = runs[0]
         results.append({
             "threads": nt,
             "particles": first["particles"],
             "steps": first["steps"],
             "seconds_median": med,
+            "seconds_min": best,
             "seconds_all": [round(r["seconds"], 4) for r in runs],
             "particle_steps_per_s": first["particles"] * first["steps"] / med,
+            "particle_steps_per_s_best":
+                first["particles"] * first["steps"] / best,
+            "foreign_load_cores_all": [
+                None if r["foreign_load_cores"] is None
+                else round(r["foreign_load_cores"], 3) for r in runs],
+            "cores_used_all": [round(r["cores_used"], 3) for r in runs],
             "evaluations_per_step": 2,
             "integrator": first["integrator"],
             "kernel": first["kernel"],
@@ -318,16 +392,21 @@ def main(argv=None):
           "backend: cython+OpenMP; host: %s, %s CPUs"
           % (results[0]["kernel"], results[0]["nnps"], platform.node(),
              os.cpu_count()))
-    hdr = "%-8s %10s %7s %9s %12s %s" % ("threads", "particles", "steps",
-                                         "wall_s", "Mpart-step/s",
-                                         "runs_s")
+    hdr = "%-7s %9s %6s %9s %11s %11s  %s" % (
+        "threads", "particles", "steps", "median_s", "Mpst/s(med)",
+        "Mpst/s(best)", "runs_s [others' load, cores]")
     print(hdr)
     print("-" * len(hdr))
     for r in results:
-        print("%-8d %10d %7d %9.2f %12.4f %s"
+        runs_txt = ", ".join(
+            "%.2f [%s]" % (t, "?" if f is None else "%.2f" % f)
+            for t, f in zip(r["seconds_all"], r["foreign_load_cores_all"]))
+        print("%-7d %9d %6d %9.2f %11.4f %11.4f  %s"
               % (r["threads"], r["particles"], r["steps"],
                  r["seconds_median"], r["particle_steps_per_s"] / 1e6,
-                 ",".join("%.2f" % s for s in r["seconds_all"])))
+                 r["particle_steps_per_s_best"] / 1e6, runs_txt))
+    print("Mpst/s = million particle-steps per second "
+          "(particles x steps / stepping wall time, compile excluded)")
     if args.json:
         print(json.dumps({
             "benchmark": "pysph_rings",
