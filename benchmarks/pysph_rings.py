@@ -24,6 +24,16 @@ module is cached in ``~/.pysph`` and every timed run has the same setup.
 The step count is read back from PySPH's ``profile_info.csv``
 (``Integrator.stage1`` calls) and checked against ``--max-steps``.
 
+Contention
+----------
+OpenMP with 2 threads on a 2-core machine degrades badly (up to ~5x) when
+any other process wants CPU, so each run records how many cores' worth of
+CPU *other* processes used meanwhile (from /proc/stat minus this run's own
+rusage). Before each run the script waits (``--wait-idle``) for the machine
+to go quiet, and a run during which others used more than ``--idle-load``
+cores is discarded and redone (``--retries``). The table shows that load
+per run; numbers with a non-zero load are not a valid baseline.
+
 Why
 ---
 It is the baseline the hydrosph rings benchmark is compared against, on the
@@ -193,7 +203,7 @@ def wait_for_idle(max_wait, max_load, interval=2.0, quiet_samples=3):
         quiet = quiet + 1 if load < max_load else 0
         if quiet >= quiet_samples:
             break
-        if not warned:
+        if not warned and load >= max_load:
             log("machine busy (%.2f cores used by others); waiting up to "
                 "%.0f s for it to go idle" % (load, max_wait))
             warned = True
@@ -316,6 +326,11 @@ def main(argv=None):
                         "wait; default: %(default)s)")
     p.add_argument("--idle-load", type=float, default=0.2, metavar="CORES",
                    help="threshold for --wait-idle (default: %(default)s)")
+    p.add_argument("--retries", type=int, default=2, metavar="N",
+                   help="re-run a timed run up to N times (per thread "
+                        "count) when other processes used > --idle-load "
+                        "cores during it; discarded runs are listed "
+                        "(default: %(default)s)")
     p.add_argument("--json", action="store_true",
                    help="also print one JSON line with all results")
     args = p.parse_args(argv)
@@ -346,20 +361,33 @@ def main(argv=None):
 
     results = []
     for nt in threads:
-        runs = []
-        for i in range(args.repeats):
+        runs, discarded, retries = [], [], args.retries
+        i = 0
+        while i < args.repeats:
             wait_for_idle(args.wait_idle, args.idle_load)
             r = run_once(py, nt, args.steps, args.pysph_arg,
                          keep("t%d_r%d" % (nt, i)))
+            if r["steps"] != args.steps:
+                log("WARNING: PySPH did %d steps, not %d (tf reached?)"
+                    % (r["steps"], args.steps))
             r["psps"] = r["particles"] * r["steps"] / r["seconds"]
             log("threads=%d run %d/%d: %d steps in %.2f s -> %.4g "
                 "particle-steps/s (own %.2f cores, others %.2f cores)"
                 % (nt, i + 1, args.repeats, r["steps"], r["seconds"],
                    r["psps"], r["cores_used"], r["foreign_load_cores"] or 0))
             if (r["foreign_load_cores"] or 0) > args.idle_load:
+                if retries > 0:
+                    retries -= 1
+                    discarded.append(round(r["seconds"], 4))
+                    log("other processes used %.2f cores during this run; "
+                        "discarding it and re-running"
+                        % r["foreign_load_cores"])
+                    continue
                 log("WARNING: other processes used %.2f cores during this "
-                    "run; its time is inflated" % r["foreign_load_cores"])
+                    "run; its time is inflated (no retries left)"
+                    % r["foreign_load_cores"])
             runs.append(r)
+            i += 1
         med = statistics.median(r["seconds"] for r in runs)
         best = min(r["seconds"] for r in runs)
         first = runs[0]
@@ -377,6 +405,7 @@ def main(argv=None):
                 None if r["foreign_load_cores"] is None
                 else round(r["foreign_load_cores"], 3) for r in runs],
             "cores_used_all": [round(r["cores_used"], 3) for r in runs],
+            "discarded_contended_seconds": discarded,
             "evaluations_per_step": 2,
             "integrator": first["integrator"],
             "kernel": first["kernel"],

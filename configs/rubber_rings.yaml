@@ -1,7 +1,7 @@
 # Head-on collision of two rubber rings: Liu, Shao & Li (2013) section 3.1, Fig 2-4.
 # Paper values: ri = 0.03 m, ro = 0.04 m, centres 0.09 m apart, +-50 m/s, rho0 = 1010 kg/m3,
-# G = 1.6e8 Pa, c0 = 852 m/s, dx = 0.0005 m (17,592 particles), dt = 0.5e-7 s, e = 0.3, q = 4.
-# Quick preset: --set dx=0.001 (4,400 particles).
+# G = 1.6e8 Pa, c0 = 852 m/s, dx = 0.0005 m (17,584 particles), dt = 0.5e-7 s, e = 0.3, q = 4.
+# Quick preset: --set dx=0.001 --set time.dt=2e-7 (4,408 particles).
 title: "Head-on collision of two rubber rings (Liu, Shao & Li 2013, 3.1)"
 dx: 0.0005
 case:
@@ -22,10 +22,10 @@ kernel:
   h_factor: 1.3
 time:
   dt: 5.0e-8
-  t_end: 1.0e-3
+  t_end: 2.0e-3
   integrator: leapfrog
 output:
-  every: 2.0e-5
+  every: 5.0e-5
   probe_every: 1.0e-6
 terms:
   kgc: {enabled: true}

@@ -29,10 +29,11 @@ def _load(args):
 
 def cmd_validate(args) -> int:
     cfg = _load(args)
-    from .scheduler import build_plan
+    from .simulation import Simulation
 
-    build_plan(cfg.enabled_terms(), _registry()[1])
-    print(f"{args.config}: valid ({len(cfg.enabled_terms())} terms configured)")
+    pm, reg = _registry()
+    sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=False)
+    print(f"{args.config}: valid ({len(sim.plan.terms)} terms in the plan, {sim.n} particles)")
     return EXIT_OK
 
 
@@ -40,7 +41,7 @@ def cmd_plan(args) -> int:
     cfg = _load(args)
     from .simulation import Simulation
 
-    sim = Simulation(cfg, registry=_registry()[1], plugin_manager=_registry()[0])
+    sim = Simulation(cfg, registry=_registry()[1], plugin_manager=_registry()[0], compile=False)
     print(f"{sim.n} particles in {len(sim.bodies)} bodies "
           f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
           f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")

@@ -123,9 +123,10 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
     for k in range(len(p.terms)):
         if masks[k]:
             src(1, f"m{k} = M[{k}]")
-    corrected = p.kind == "pair" and plan.use_kgc and any(
-        t.cls.gradient == "corrected" for t in p.terms)
-    if corrected:
+    modes = [plan.gradient_of(t) for t in p.terms] if p.kind == "pair" else []
+    corrected = "corrected" in modes
+    symmetric = "symmetric" in modes
+    if corrected or symmetric:
         src(1, "L = f.L")
     src(1, "for i in prange(n):")
     if any_mask:
@@ -136,7 +137,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
     if p.kind == "pair":
         src(2, "xi = x[i, 0]")
         src(2, "yi = x[i, 1]")
-        if corrected:
+        if corrected or symmetric:
             src(2, "l00 = L[i, 0]; l01 = L[i, 1]; l10 = L[i, 2]; l11 = L[i, 3]")
         acc_names: dict[str, list[str]] = {}
         for fname in outputs:
@@ -165,6 +166,9 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
         if corrected:
             src(3, "cx = l00 * gx + l01 * gy")
             src(3, "cy = l10 * gx + l11 * gy")
+        if symmetric:  # (L_i + L_j) / 2 . grad W: antisymmetric in i <-> j
+            src(3, "sx = 0.5 * ((l00 + L[j, 0]) * gx + (l01 + L[j, 1]) * gy)")
+            src(3, "sy = 0.5 * ((l10 + L[j, 2]) * gx + (l11 + L[j, 3]) * gy)")
         if any_mask:
             src(3, "gj = g[j]")
         for k, t in enumerate(p.terms):
@@ -172,7 +176,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
             if masks[k]:
                 src(3, f"if m{k}[gi, gj] != 0:")
                 ind = 4
-            grad = "cx, cy" if (corrected and t.cls.gradient == "corrected") else "gx, gy"
+            grad = {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"}[modes[k]]
             src(ind, f"t{k} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
             pos = 0
             for v in own[k]:

@@ -256,6 +256,9 @@ def _check_finite(node, source, path=""):
     if isinstance(node, dict):
         for k, v in node.items():
             _check_finite(v, source, f"{path}.{k}" if path else str(k))
+    elif isinstance(node, (list, tuple)):
+        for k, v in enumerate(node):
+            _check_finite(v, source, f"{path}.{k}")
     elif isinstance(node, float) and not math.isfinite(node):
         raise ConfigError(f"invalid configuration ({source}):\n  {path}: must be a finite number")
 

@@ -82,6 +82,9 @@ class FieldCatalogue:
     def add(self, spec: FieldSpec, owner: str = "hydrosph") -> None:
         from .errors import PluginError
 
+        if not spec.name.isidentifier() or "__" in spec.name or spec.name.startswith("_"):
+            raise PluginError(f"field name {spec.name!r} declared by {owner} must be an "
+                              f"identifier without double underscores")
         old = self.specs.get(spec.name)
         if old is not None and old != spec:
             raise PluginError(

@@ -83,7 +83,9 @@ def hydrosph_output_written(simulation, path, time):
     """Called after an output frame has been written and flushed to disk.
 
     :param simulation: the running simulation.
-    :param path: the output file (``pathlib.Path``).
+    :param path: the file being written (``pathlib.Path``): ``OUT.partial`` while the run
+        goes; it is renamed to ``OUT`` when the run completes. Read it with
+        ``HDF5_USE_FILE_LOCKING=FALSE`` from another process.
     :param time: simulated time of the frame [s].
     """
 
@@ -93,6 +95,7 @@ def hydrosph_run_end(simulation, path, status):
     """Called once when a run stops.
 
     :param simulation: the simulation.
-    :param path: the output file, or ``None`` when no output was written.
-    :param status: ``"completed"`` or ``"failed"``.
+    :param path: where the results are: ``OUT``, or ``OUT.partial`` when a failed run could not
+        replace an existing ``OUT`` (earlier results are never lost).
+    :param status: ``"completed"``, ``"failed"`` or ``"interrupted"``.
     """

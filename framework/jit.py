@@ -14,6 +14,7 @@ def body(func):
 
 
 def set_threads(n: int | None) -> int:
-    if n:
-        numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+    """Use ``n`` numba threads (``None``: all of them, numba's NUMBA_NUM_THREADS)."""
+    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS) if n
+                          else numba.config.NUMBA_NUM_THREADS)
     return numba.get_num_threads()

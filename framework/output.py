@@ -1,7 +1,8 @@
 """The only module that knows netCDF/xarray: the output contract.
 
 Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), probe, probe_time.
-Frames are appended as the run goes (the file is valid and readable after every flush); global
+Frames are appended as the run goes to ``OUT.partial`` (valid after every flush; another process
+can read it with ``HDF5_USE_FILE_LOCKING=FALSE``), renamed to ``OUT`` at the end; global
 attributes carry the resolved config, the plan, the enabled terms, dx, h, dt and the version.
 """
 

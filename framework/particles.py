@@ -54,9 +54,15 @@ class Body:
             if not np.all(np.isfinite(a)):
                 raise InputError(f"body '{self.name}': {what} contains NaN or inf")
         rho = None if self.rho is None else arr(self.rho, (n,), "rho")
+        volume = self.volume
+        if volume is not None:
+            volume = np.asarray(volume, dtype=np.float64)
+            if volume.shape not in ((), (n,)) or not np.all(np.isfinite(volume)) or np.any(volume <= 0):
+                raise InputError(f"body '{self.name}': volume must be a positive number or an "
+                                 f"array of shape ({n},) [m2]")
         if rho is not None and not np.all(rho > 0):
             raise InputError(f"body '{self.name}': rho must be positive")
-        return Body(self.name, self.material, x, v, fixed, rho, self.volume)
+        return Body(self.name, self.material, x, v, fixed, rho, volume)
 
     @property
     def n(self) -> int:
@@ -79,24 +85,32 @@ class CaseGeometry:
     gauges: dict[str, float] = field(default_factory=dict)
 
 
+_FIELDS_PREFIX = "Fields__"
+
+
 def fields_type(names: tuple[str, ...]):
     """The namedtuple class holding the field arrays, one per set of names.
 
-    It is registered in this module under a name derived from the field names, so that numba's
-    on-disk cache (which pickles argument types by reference) finds the same class in every
-    process and reuses compiled passes.
+    Its name spells the field names (``Fields__x__v__rho...``) and the module resolves such
+    names on demand (``__getattr__`` below), so numba's on-disk cache, which pickles argument
+    types by reference, can load any cached pass in any process.
     """
-    import hashlib
     import sys
 
-    key = "Fields_" + hashlib.sha1(",".join(names).encode()).hexdigest()[:16]
+    key = _FIELDS_PREFIX + "__".join(names)
     module = sys.modules[__name__]
-    cls = getattr(module, key, None)
+    cls = module.__dict__.get(key)
     if cls is None:
         cls = namedtuple(key, names)
         cls.__module__ = __name__
         setattr(module, key, cls)
     return cls
+
+
+def __getattr__(name: str):
+    if name.startswith(_FIELDS_PREFIX):
+        return fields_type(tuple(name[len(_FIELDS_PREFIX):].split("__")))
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class ParticleStore:

@@ -22,21 +22,22 @@ from .registry import Registry
 
 hookimpl = pluggy.HookimplMarker("hydrosph")
 
-#: Built-in plugins, registered exactly as a third-party plugin would be.
-BUILTIN_PLUGINS = (
-    "hydrosph.plugins.kernels",
-    "hydrosph.plugins.integrators",
-    "hydrosph.plugins.materials",
-    "hydrosph.plugins.kgc",
-    "hydrosph.plugins.eos",
-    "hydrosph.plugins.continuity",
-    "hydrosph.plugins.momentum",
-    "hydrosph.plugins.velocity_gradient",
-    "hydrosph.plugins.jaumann",
-    "hydrosph.plugins.artificial_viscosity",
-    "hydrosph.plugins.artificial_stress",
-    "hydrosph.plugins.cases.rubber_rings",
-)
+def builtin_plugins() -> list[str]:
+    """Every module under ``hydrosph.plugins`` that implements a hook, in name order.
+
+    Built-ins register exactly as a third-party plugin would; a new physics file dropped into
+    plugins/ is found without editing the framework.
+    """
+    import pkgutil
+
+    import hydrosph.plugins as root
+
+    names = []
+    for info in pkgutil.walk_packages(root.__path__, prefix="hydrosph.plugins."):
+        if not info.ispkg:
+            names.append(info.name)
+    return sorted(names)
+
 
 REGISTER_HOOKS = (
     "hydrosph_register_kernels",
@@ -51,10 +52,12 @@ def make_plugin_manager(extra_plugins=(), autoload: bool | None = None) -> plugg
     pm = pluggy.PluginManager("hydrosph")
     pm.add_hookspecs(hookspecs)
     blocked = {b.strip() for b in os.environ.get("HYDROSPH_BLOCK_PLUGINS", "").split(",") if b.strip()}
-    for modname in BUILTIN_PLUGINS:
+    for modname in builtin_plugins():
         if modname in blocked or modname.rsplit(".", 1)[-1] in blocked:
             continue
-        pm.register(importlib.import_module(modname), name=modname)
+        module = importlib.import_module(modname)
+        if any(name.startswith("hydrosph_") for name in vars(module)):
+            pm.register(module, name=modname)
     for plugin in extra_plugins:
         pm.register(plugin)
     if autoload is None:

@@ -79,6 +79,13 @@ class Registry:
                                 f"'{name}'; declare it in the term's `fields` or use one of: "
                                 f"{', '.join(sorted(self.fields.names()))}"
                             )
+                for name in cls.writes:
+                    if self.fields[name].role != "derived":
+                        raise PluginError(
+                            f"term '{cls.name}' writes '{name}', a {self.fields[name].role} "
+                            f"field; a term may write only derived fields (add into "
+                            f"accumulators with `accumulates`)"
+                        )
                 for name in cls.accumulates:
                     if self.fields[name].role != "accumulator":
                         raise PluginError(

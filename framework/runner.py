@@ -21,13 +21,15 @@ class _Progress:
         self.t_end = t_end
         self.last = 0.0
         if enabled:
+            from rich.console import Console
             from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
             self.bar = Progress(
                 TextColumn("[bold]hydrosph[/]"), BarColumn(),
                 TextColumn("t = {task.fields[t]:.4g} / {task.fields[t_end]:.4g} s"),
                 TextColumn("{task.fields[sps]:.0f} steps/s"),
-                TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+                TextColumn("ETA"), TimeRemainingColumn(), transient=False,
+                console=Console(stderr=True))
             self.bar.start()
             self.task = self.bar.add_task("run", total=t_end, t=0.0, t_end=t_end, sps=0.0)
 
@@ -93,14 +95,15 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
             eps = 0.5 * (dt_fixed if dt_fixed else sim.stable_dt())
             if t >= next_frame - eps:
                 if not sim.rates_current:
-                    sim.evaluate()  # pressure etc. consistent with the written state
+                    sim.evaluate()
+                sim.refresh_state()  # pressure from the density being written
                 sim.check_finite()
                 writer.write_frame(t)
                 writer.write_probes(probe_t, probe_x)
                 probe_t, probe_x = [], []
                 writer.sync()
                 if pm is not None:
-                    pm.hook.hydrosph_output_written(simulation=sim, path=path, time=t)
+                    pm.hook.hydrosph_output_written(simulation=sim, path=writer.tmp, time=t)
                 next_frame = (round(t / every) + 1) * every
             if probe_every is None or t >= next_probe - eps:
                 probe_t.append(t)

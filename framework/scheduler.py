@@ -57,6 +57,13 @@ class Plan:
     def use_kgc(self) -> bool:
         return "corrected_gradient" in self.provided
 
+    def gradient_of(self, t: ActiveTerm) -> str:
+        """The kernel gradient a pair term gets: plain, corrected or symmetric."""
+        if not self.use_kgc or t.stage == "correction" or STAGE_KIND[t.stage] != "pair":
+            return "plain"
+        choice = getattr(t.params, "gradient", "default")
+        return t.cls.gradient if choice == "default" else choice
+
     def explain(self, integrated: list[tuple[str, str]] | None = None) -> str:
         lines = [f"Plan: {len(self.terms)} terms in {len(self.passes)} passes "
                  f"({sum(p.kind == 'pair' for p in self.passes)} over the neighbour list)"]
@@ -74,8 +81,8 @@ class Plan:
                     bits.append("writes " + ", ".join(t.cls.writes))
                 if t.cls.accumulates:
                     bits.append("adds to " + ", ".join(t.cls.accumulates))
-                if getattr(t.cls, "gradient", None) == "corrected" and self.use_kgc:
-                    bits.append("corrected gradient")
+                if p.kind == "pair" and self.gradient_of(t) != "plain":
+                    bits.append(f"{self.gradient_of(t)} gradient")
                 sel = t.params.between if p.kind == "pair" else t.params.on
                 if sel:
                     bits.append("only " + (", ".join("-".join(s) for s in sel)
@@ -180,7 +187,7 @@ def _toposort(terms: list[ActiveTerm], edges: dict[str, set[str]]) -> list[Activ
             if b in indeg:
                 indeg[b] += 1
     order: list[ActiveTerm] = []
-    ready = [t.name for t in terms if indeg[t.name] == 0]  # config order breaks ties
+    ready = [t.name for t in terms if indeg[t.name] == 0]  # ties: term name order (stable sums)
     while ready:
         a = ready.pop(0)
         order.append(by_name[a])

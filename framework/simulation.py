@@ -24,9 +24,11 @@ class Simulation:
     config : a validated RunConfig (see :func:`hydrosph.load_config`).
     bodies : optional list of :class:`hydrosph.Body`; replaces the config's ``case``.
     registry : plugin registry; default: built-ins + installed entry points.
+    compile : compile the passes (False: check everything, build particles and plan only).
     """
 
-    def __init__(self, config, bodies: list[Body] | None = None, registry=None, plugin_manager=None):
+    def __init__(self, config, bodies: list[Body] | None = None, registry=None, plugin_manager=None,
+                 compile: bool = True):
         if registry is None:
             from .pluginmanager import default_registry
 
@@ -52,6 +54,8 @@ class Simulation:
             masks = [self._mask(t, p.kind) for t in p.terms]
             flags = [m is not None for m in masks]
             consts = [t.cls.constants(t.params, ctx) for t in p.terms]
+            if not compile:
+                continue
             compiled = compile_pass(p, self.plan, self.kernel, flags, [list(c) for c in consts])
             flat = np.array([float(v) for c in consts for v in c.values()] or [0.0])
             dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
@@ -165,6 +169,9 @@ class Simulation:
             return m
         if t.params.between is not None and t.name == t.config_key:
             raise ConfigError(f"{key}.between: '{t.name}' is a particle term; use `on`")
+        if t.params.gradient != "default" and t.name == t.config_key:
+            raise ConfigError(f"{key}.gradient: '{t.name}' is a particle term; it has no "
+                              f"kernel gradient to choose")
         sel = t.params.on
         if sel is None and t.params.between is not None:  # companion of a pair term
             sel = sorted({n for pair in t.params.between for n in pair})
@@ -212,6 +219,16 @@ class Simulation:
                 if self.registry.fields[name].rate_of in ("v",):
                     A[name][self.fixed_rows] = 0.0
         self.rates_current = True
+
+    def refresh_state(self) -> None:
+        """Re-run the ``state`` stage (EOS, ...) on the current state without touching the rates.
+
+        The integrator evaluates rates on a predicted state; before a frame is written the
+        derived per-particle fields are made consistent with the state actually stored.
+        """
+        for compiled, consts, masks in self.passes:
+            if compiled.pass_.stage == "state":
+                compiled.func(self.store.f, consts, masks)
 
     def prepare_step(self) -> None:
         """At a step boundary: rebuild (and sort) the neighbour list when particles moved."""
@@ -273,7 +290,8 @@ def hook_has_impls(pm, name: str) -> bool:
 
 
 def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
-        overwrite: bool = False, progress: bool | None = None, registry=None):
+        overwrite: bool = False, progress: bool | None = None, registry=None,
+        plugin_manager=None):
     """Run a simulation and return its output as an ``xarray.Dataset``.
 
     Parameters
@@ -283,6 +301,9 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     bodies : user-built bodies (replace the config's case); see :class:`hydrosph.Body`.
     overwrite : replace an existing ``out`` (otherwise an existing file is an error).
     progress : show a progress bar (default: when stderr is a terminal).
+    registry, plugin_manager : from :func:`hydrosph.pluginmanager.make_plugin_manager` /
+        ``build_registry`` (default: built-ins + installed entry points); observer hooks of the
+        plugin manager's plugins are called.
     """
     from .runner import run_simulation
 
@@ -291,4 +312,4 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
 
         config = load_config(config, registry=registry)
     return run_simulation(config, out=out, bodies=bodies, overwrite=overwrite,
-                          progress=progress, registry=registry)
+                          progress=progress, registry=registry, plugin_manager=plugin_manager)

@@ -23,7 +23,7 @@ Particle terms (stages ``state``, ``constitutive``, ``external``) supply
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -60,6 +60,12 @@ class TermParams(BaseModel):
     on: list[str] | None = Field(
         None,
         description="particle terms only: act only on these bodies or materials; null = all",
+    )
+    gradient: Literal["default", "plain", "corrected", "symmetric"] = Field(
+        "default",
+        description="pair terms only: kernel gradient used when a corrector (kgc) is enabled: "
+        "'corrected' = L_i grad W_ij (Eq 15), 'symmetric' = (L_i + L_j)/2 grad W_ij "
+        "(antisymmetric: conserves momentum), 'plain' = uncorrected, 'default' = the term's own",
     )
 
 
@@ -113,8 +119,10 @@ class Term:
 class PairTerm(Term):
     """A term summed over neighbour pairs. Supply ``pair`` (and optionally ``finish``)."""
 
-    #: "corrected": use the KGC-corrected gradient when the plan has a corrector (else plain);
-    #: "plain": always the uncorrected kernel gradient.
+    #: Kernel gradient used when the plan has a corrector (always plain otherwise):
+    #: "corrected" = L_i grad_i W_ij (Eq 15); "symmetric" = (L_i + L_j)/2 grad_i W_ij, which keeps
+    #: a pair force antisymmetric (momentum-conserving); "plain" = uncorrected.
+    #: Users override it per term with ``terms.<name>.gradient``.
     gradient: ClassVar[str] = "corrected"
     pair: ClassVar[Any] = None
     finish: ClassVar[Any] = None

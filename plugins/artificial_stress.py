@@ -79,6 +79,9 @@ class ArtificialStress(PairTerm):
 
     name = "artificial_stress"
     stage = "interaction"
+    #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case
+    #: fractures (docs/physics.md, "Where KGC is applied"); override with terms.<name>.gradient
+    gradient = "plain"
     equations = "Eq 19-26"
     reads = ("R", "m")
     accumulates = ("a",)

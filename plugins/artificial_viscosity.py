@@ -44,6 +44,9 @@ class ArtificialViscosity(PairTerm):
 
     name = "artificial_viscosity"
     stage = "interaction"
+    #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case
+    #: fractures (docs/physics.md, "Where KGC is applied"); override with terms.<name>.gradient
+    gradient = "plain"
     equations = "Eq 17-18"
     reads = ("v", "rho", "c0", "m")
     accumulates = ("a",)

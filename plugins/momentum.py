@@ -30,6 +30,9 @@ class Momentum(PairTerm):
 
     name = "momentum"
     stage = "interaction"
+    #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case
+    #: fractures (docs/physics.md, "Where KGC is applied"); override with terms.<name>.gradient
+    gradient = "plain"
     equations = "Eq 12, 3"
     reads = ("p", "tau", "rho", "m")
     accumulates = ("a",)

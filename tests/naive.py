@@ -31,7 +31,7 @@ def pairs(x, h):
     return xij, r, w, g
 
 
-def kgc_matrix(x, m, rho, h, min_det=0.1):
+def kgc_matrix(x, m, rho, h, min_det=0.05):
     """L_i = [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1 (Eq 16), identity where det < min_det."""
     xij, r, w, g = pairs(x, h)
     V = m / rho
@@ -49,6 +49,12 @@ def kgc_matrix(x, m, rho, h, min_det=0.1):
 def corrected(g, L):
     """grad^C_i W_ij = L_i grad_i W_ij (Eq 15)."""
     return np.einsum("ikl,ijl->ijk", L, g)
+
+
+def symmetric(g, L):
+    """(L_i + L_j) / 2 grad_i W_ij: antisymmetric in i <-> j."""
+    Ls = 0.5 * (L[:, None] + L[None, :])
+    return np.einsum("ijkl,ijl->ijk", Ls, g)
 
 
 def continuity(x, v, m, g):

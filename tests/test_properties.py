@@ -49,6 +49,21 @@ def test_symmetric_terms_conserve_momentum_without_kgc(seed):
     assert np.all(scale > 0)
 
 
+def test_symmetric_kgc_gradient_conserves_momentum():
+    bodies, x, v, rho, tau = disordered(seed=4, two_bodies=True)
+    terms = {"kgc": {}, "eos": {}, "momentum": {"gradient": "symmetric"},
+             "artificial_viscosity": {"gradient": "symmetric"},
+             "artificial_stress": {"gradient": "symmetric"}}
+    sim = evaluate(terms, bodies, tau=tau)
+    m, a = sim.store.arrays["m"], sim.store.arrays["a"]
+    assert np.all(np.abs((m[:, None] * a).sum(axis=0)) < 1e-13 * (m[:, None] * np.abs(a)).sum(axis=0))
+    # while the one-sided corrected gradient (Eq 15 used literally) does not conserve it
+    terms = {k: ({"gradient": "corrected"} if k != "kgc" and k != "eos" else {}) for k in terms}
+    sim = evaluate(terms, bodies, tau=tau)
+    m, a = sim.store.arrays["m"], sim.store.arrays["a"]
+    assert np.any(np.abs((m[:, None] * a).sum(axis=0)) > 1e-6 * (m[:, None] * np.abs(a)).sum(axis=0))
+
+
 def test_rigid_rotation_creates_no_deviatoric_stress():
     bodies, x, v, rho, tau = disordered(seed=3)
     omega = 40.0

@@ -66,8 +66,10 @@ def make(base, **attrs):
 
 @pytest.fixture
 def reg(registry):
+    import copy
+
     r = Registry()
-    r.fields = registry.fields
+    r.fields = copy.deepcopy(registry.fields)  # never leak test fields into the shared catalogue
     r.terms = dict(registry.terms)
     r.current_plugin = "tests"
     return r

@@ -13,20 +13,30 @@ RHO0 = 1000.0
 
 
 def setup(kgc, tau_on=True, seed=1):
+    """kgc: False / True (= "corrected") / "plain" / "corrected" / "symmetric" gradient."""
     bodies, x, v, rho, tau = disordered(seed=seed)
     m = rho * DX**2
     _, r, w, g = naive.pairs(x, H)
-    if kgc:
+    mode = {True: "corrected", False: "plain"}.get(kgc, kgc)
+    if mode != "plain" or kgc == "plain":
         L = naive.kgc_matrix(x, m, rho, H)
-        g = naive.corrected(g, L)
+        g = {"plain": g, "corrected": naive.corrected(g, L), "symmetric": naive.symmetric(g, L)}[mode]
     return bodies, x, v, rho, (tau if tau_on else None), m, w, g
 
 
 def terms(*names, kgc=False, **params):
+    """Enable terms; kgc=True adds the corrector, a mode string also sets each term's gradient."""
     out = {n: {"enabled": True, **params.get(n, {})} for n in names}
     if kgc:
         out["kgc"] = {"enabled": True}
+    if isinstance(kgc, str):
+        for n in names:
+            if n not in ("eos", "jaumann"):
+                out[n]["gradient"] = kgc
     return out
+
+
+FORCE_MODES = [False, "plain", "corrected", "symmetric"]
 
 
 @pytest.mark.parametrize("kgc", [False, True])
@@ -37,7 +47,7 @@ def test_continuity(kgc):
     np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
 
 
-@pytest.mark.parametrize("kgc", [False, True])
+@pytest.mark.parametrize("kgc", FORCE_MODES)
 def test_momentum(kgc):
     bodies, x, v, rho, tau, m, w, g = setup(kgc)
     sim = evaluate(terms("eos", "momentum", kgc=kgc), bodies, tau=tau)
@@ -47,7 +57,7 @@ def test_momentum(kgc):
     np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
 
 
-@pytest.mark.parametrize("kgc", [False, True])
+@pytest.mark.parametrize("kgc", FORCE_MODES)
 def test_artificial_viscosity(kgc):
     bodies, x, v, rho, tau, m, w, g = setup(kgc)
     sim = evaluate(terms("artificial_viscosity", kgc=kgc,
@@ -57,7 +67,7 @@ def test_artificial_viscosity(kgc):
     np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
 
 
-@pytest.mark.parametrize("kgc", [False, True])
+@pytest.mark.parametrize("kgc", FORCE_MODES)
 def test_artificial_stress(kgc):
     bodies, x, v, rho, tau, m, w, g = setup(kgc)
     sim = evaluate(terms("eos", "artificial_stress", kgc=kgc,

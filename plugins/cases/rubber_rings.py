@@ -2,7 +2,7 @@
 
 Two identical rings (inner radius 0.03 m, outer 0.04 m) with centres 0.09 m apart move toward
 each other at 50 m/s each. Particles sit on a square lattice of spacing dx centred on each ring
-centre, kept where inner_radius <= r < outer_radius (17,592 particles at dx = 0.5 mm).
+centre, kept where inner_radius <= r < outer_radius (17,584 particles at dx = 0.5 mm, 4,408 at 1 mm).
 
 Probes: ``A`` is the particle of the left ring on the horizontal centre line nearest the contact
 side (largest x on y = 0); ``B`` its mirror image on the right ring.
