@@ -112,7 +112,10 @@ def pysph(steps: int, threads: int) -> dict:
     if res.returncode != 0:
         raise SystemExit(f"PySPH baseline failed:\n{res.stderr[-2000:]}")
     line = [l for l in res.stdout.splitlines() if l.strip().startswith("{")][-1]
-    return json.loads(line)
+    out = json.loads(line)
+    first = out["results"][0]
+    return {"pysph_version": out.get("pysph_version"), "integrator": out.get("integrator"),
+            "evaluations_per_step": out.get("evaluations_per_step"), **first}
 
 
 def main(argv=None) -> int:

@@ -64,6 +64,8 @@ CORE_FIELDS = (
     FieldSpec("rho0", "kg m-3", "reference density of the material", role="state"),
     FieldSpec("c0", "m s-1", "reference sound speed of the material", role="state"),
     FieldSpec("group", "1", "body index of the particle", role="state", dtype="int32"),
+    FieldSpec("mat", "1", "material index of the particle (order of `materials:`)", role="state",
+              dtype="int32"),
     FieldSpec("fixed", "1", "1 where the particle is clamped (not moved by the integrator)",
               role="state", dtype="int8"),
     FieldSpec("a", "m s-2", "acceleration", SPACE, role="accumulator", rate_of="v"),

@@ -47,16 +47,17 @@ def _counting_sort(cid, ncell):
 
 
 @numba.njit(**PARALLEL)
-def _count(x, cid, cell_start, order, ncx, ncy, r2max):
+def _scan(x, cid, cell_start, order, ncx, ncy, r2max, start, nbr, fill):
+    """Visit the 3x3 cells around each particle: count its neighbours (fill=False, the counts
+    go to ``start[i]``) or write them into ``nbr[start[i]:start[i+1]]`` (fill=True)."""
     n = x.shape[0]
-    counts = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         c = cid[i]
         cx = c % ncx
         cy = c // ncx
         xi = x[i, 0]
         yi = x[i, 1]
-        k = 0
+        k = start[i] if fill else 0
         for dy in range(-1, 2):
             yy = cy + dy
             if yy < 0 or yy >= ncy:
@@ -73,39 +74,11 @@ def _count(x, cid, cell_start, order, ncx, ncy, r2max):
                     ddx = xi - x[j, 0]
                     ddy = yi - x[j, 1]
                     if ddx * ddx + ddy * ddy < r2max:
+                        if fill:
+                            nbr[k] = j
                         k += 1
-        counts[i] = k
-    return counts
-
-
-@numba.njit(**PARALLEL)
-def _fill(x, cid, cell_start, order, ncx, ncy, r2max, start, nbr):
-    n = x.shape[0]
-    for i in prange(n):
-        c = cid[i]
-        cx = c % ncx
-        cy = c // ncx
-        xi = x[i, 0]
-        yi = x[i, 1]
-        k = start[i]
-        for dy in range(-1, 2):
-            yy = cy + dy
-            if yy < 0 or yy >= ncy:
-                continue
-            for dx in range(-1, 2):
-                xx = cx + dx
-                if xx < 0 or xx >= ncx:
-                    continue
-                cc = yy * ncx + xx
-                for s in range(cell_start[cc], cell_start[cc + 1]):
-                    j = order[s]
-                    if j == i:
-                        continue
-                    ddx = xi - x[j, 0]
-                    ddy = yi - x[j, 1]
-                    if ddx * ddx + ddy * ddy < r2max:
-                        nbr[k] = j
-                        k += 1
+        if not fill:
+            start[i] = k
 
 
 @numba.njit(**PARALLEL)
@@ -159,11 +132,13 @@ class NeighbourList:
     def build(self, x: np.ndarray) -> None:
         grid = CellGrid(x, self.radius)
         r2 = self.radius * self.radius
-        counts = _count(x, grid.cid, grid.cell_start, grid.order, grid.ncx, grid.ncy, r2)
+        args = (x, grid.cid, grid.cell_start, grid.order, grid.ncx, grid.ncy, r2)
+        counts = np.zeros(x.shape[0], dtype=np.int64)
+        _scan(*args, counts, counts[:0], False)
         start = np.zeros(x.shape[0] + 1, dtype=np.int64)
         np.cumsum(counts, out=start[1:])
         nbr = np.empty(int(start[-1]), dtype=np.int64)
-        _fill(x, grid.cid, grid.cell_start, grid.order, grid.ncx, grid.ncy, r2, start, nbr)
+        _scan(*args, start, nbr, True)
         self.start, self.nbr = start, nbr
         self.x_ref = x.copy()
         self.builds += 1

@@ -134,6 +134,7 @@ class Simulation:
             vol = self.dx ** 2 if b.volume is None else b.volume
             A["m"][sl] = A["rho"][sl] * vol
             A["group"][sl] = g
+            A["mat"][sl] = list(self.config.materials).index(b.material)
             A["fixed"][sl] = b.fixed
             k += b.n
         self.n = n

@@ -2,6 +2,7 @@
 
 elastic_solid: rho0, K (or c0) and G; c0 = sqrt(K / rho0) (Eq 8). Deviatoric stress follows
 Hooke's law with the Jaumann rate (term ``jaumann``, Eq 5-7), using the field ``G``.
+fluid: rho0, zeta (or c0) and the dynamic viscosity mu; c0 = sqrt(zeta / rho0) (Eq 8); G = 0.
 """
 
 from __future__ import annotations
@@ -51,6 +52,43 @@ class ElasticSolid:
         return {"rho0": params.density, "c0": params.c0, "G": params.shear_modulus}
 
 
+class FluidParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    type: Literal["fluid"] = "fluid"
+    density: float = Field(gt=0, le=1e5, description="reference density rho0 [kg m-3]")
+    compressibility_modulus: float | None = Field(
+        None, gt=0, le=1e13, description="compressibility modulus zeta [Pa]; c0 = sqrt(zeta/rho0)")
+    sound_speed: float | None = Field(None, gt=0, le=1e5,
+                                      description="sound speed c0 [m s-1] (instead of zeta)")
+    viscosity: float = Field(1.0e-3, ge=0, le=1e6, description="dynamic viscosity mu [Pa s]")
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.compressibility_modulus is None) == (self.sound_speed is None):
+            raise ValueError("give exactly one of compressibility_modulus [Pa] or sound_speed [m s-1]")
+        return self
+
+    @property
+    def c0(self) -> float:
+        if self.sound_speed is not None:
+            return self.sound_speed
+        return math.sqrt(self.compressibility_modulus / self.density)
+
+
+class Fluid:
+    """Weakly-compressible Newtonian fluid, e.g. water (Eq 4, 8)."""
+
+    type = "fluid"
+    Params = FluidParams
+    fields = (FieldSpec("mu", "Pa s", "dynamic viscosity of the material", role="state"),)
+
+    @staticmethod
+    def properties(params: FluidParams) -> dict[str, float]:
+        return {"rho0": params.density, "c0": params.c0, "G": 0.0, "mu": params.viscosity}
+
+
 @hookimpl
 def hydrosph_register_materials(registry):
     registry.add_material(ElasticSolid)
+    registry.add_material(Fluid)

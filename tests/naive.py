@@ -123,3 +123,24 @@ def jaumann(grad_v, tau, G):
         rate = 2 * G[i] * (D - np.eye(2) * np.trace(D) / 3) + T @ W.T + W @ T  # Eq 5
         out[i] = rate[0, 0], rate[0, 1], rate[1, 1]
     return out
+
+
+def repulsion(x, c0, m, h, dd, strength=0.01, between=None):
+    """Eq 27-30 applied with the reduced mass (a_i = F_ij 2 m_j / (m_i + m_j))."""
+    n = len(x)
+    a = np.zeros((n, 2))
+    for i in range(n):
+        for j in range(n):
+            if i == j or (between is not None and not between[i, j]):
+                continue
+            xij = x[i] - x[j]
+            r = np.linalg.norm(xij)
+            if not 0 < r < dd:
+                continue
+            eta = r / (0.75 * h)
+            fe = 2 / 3 if eta <= 2 / 3 else (2 * eta - 1.5 * eta**2 if eta <= 1 else
+                                             (0.5 * (2 - eta) ** 2 if eta < 2 else 0.0))
+            cs = max(c0[i], c0[j])
+            F = strength * cs**2 * (1 - r / dd) * fe * xij / r**2
+            a[i] += F * 2 * m[j] / (m[i] + m[j])
+    return a

@@ -103,9 +103,71 @@ def test_between_restricts_pairs_to_selected_bodies():
     m = rho * DX**2
     _, r, w, g = naive.pairs(x, H)
     na = bodies[0].n
-    sim = evaluate({"continuity": {"between": [["a", "soft"]]}}, bodies)  # body a - material soft
+    sim = evaluate({"continuity": {"between": [["a", "soft"]], "interface_correction": False}},
+                   bodies)  # body a - material soft
     mask = np.zeros((len(x), len(x)))
     mask[:na, na:] = mask[na:, :na] = 1
     ref = naive.continuity(x, v, m, g * mask[..., None])
     np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
     assert (sim.store.arrays["drho"][:na] != 0).any()
+
+
+def _two_materials(rho_b):
+    bodies, x, v, rho, tau = disordered(seed=6, two_bodies=True)
+    nb = bodies[1].n
+    rho = rho.copy()
+    rho[-nb:] = rho_b * (1 + 0.02 * np.sin(np.arange(nb)))
+    bodies[1].rho = rho[-nb:]
+    return bodies, x, v, rho
+
+
+def test_interface_density_ratio_eq31():
+    bodies, x, v, rho = _two_materials(800.0)
+    m = rho * DX**2
+    _, r, w, g = naive.pairs(x, H)
+    sim = evaluate({"continuity": {}}, bodies)
+    mat = np.repeat([0, 1], [bodies[0].n, bodies[1].n])
+    ratio = np.where(mat[:, None] != mat[None, :], rho[:, None] / rho[None, :], 1.0)
+    vij = v[:, None, :] - v[None, :, :]
+    ref = np.einsum("j,ijk,ijk,ij->i", m, vij, g, ratio)  # Eq 31
+    np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
+    plain = evaluate({"continuity": {"interface_correction": False}}, bodies).store.arrays["drho"]
+    assert np.abs(plain - ref).max() > 1e-3 * np.abs(ref).max()  # the correction matters
+
+
+def test_eq31_reduces_to_eq11_for_equal_densities():
+    bodies, x, v, rho = _two_materials(1000.0)
+    for b in bodies:
+        b.rho = np.full(b.n, 1000.0)
+    a = evaluate({"continuity": {}}, bodies).store.arrays["drho"]
+    b = evaluate({"continuity": {"interface_correction": False}}, bodies).store.arrays["drho"]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_gravity_adds_g():
+    bodies, x, v, rho, tau = disordered(seed=8)
+    sim = evaluate({"gravity": {"gx": 0.5, "gy": -9.81}}, bodies)
+    np.testing.assert_array_equal(sim.store.arrays["a"], np.tile([0.5, -9.81], (len(x), 1)))
+
+
+def test_repulsion_matches_naive_and_forces_are_equal_and_opposite():
+    bodies, x, v, rho = _two_materials(800.0)
+    # squeeze the second body into the first so that many pairs are closer than dx
+    shift = np.array([-0.35 * DX, 0.1 * DX])
+    bodies[1].x = bodies[1].x + shift
+    x = np.concatenate([bodies[0].x, bodies[1].x])
+    na = bodies[0].n
+    sim = evaluate({"repulsion": {"between": [["solid", "soft"]]}}, bodies)
+    m = sim.store.arrays["m"]
+    c0 = sim.store.arrays["c0"]
+    mask = np.zeros((len(x), len(x)), bool)
+    mask[:na, na:] = mask[na:, :na] = True
+    ref = naive.repulsion(x, c0, m, H, DX, between=mask)
+    a = sim.store.arrays["a"]
+    assert np.abs(ref).max() > 0
+    np.testing.assert_allclose(a, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+    on_a = (m[:na, None] * a[:na]).sum(axis=0)   # force on body a from body b
+    on_b = (m[na:, None] * a[na:]).sum(axis=0)   # force on body b from body a
+    scale = (m[:, None] * np.abs(a)).sum(axis=0)
+    assert np.all(np.abs(on_a + on_b) < 1e-13 * scale)
+    assert np.all(np.abs(on_a) > 1e-3 * scale)
