@@ -2,7 +2,8 @@
 
 Used by bench_rings.py --handfused to measure what composing terms costs: the generated pass
 (five plugin bodies called from one loop) against this loop, written by hand with the same
-formulas (Eq 11, 12, 17-19, velocity gradient with the KGC-corrected gradient).
+formulas and the same gradient choices (forces with the plain gradient; continuity, Eq 31, and
+the velocity gradient with the KGC-corrected one).
 """
 
 import math
@@ -15,7 +16,7 @@ _CS = 10.0 / (7.0 * math.pi)
 
 
 @numba.njit(parallel=True, fastmath=False, error_model="numpy", cache=True)
-def interaction(start, nbr, h, r2max, x, v, m, rho, p, tau, c0, L, R, alpha, beta, eta2,
+def interaction(start, nbr, h, r2max, x, v, m, rho, p, tau, c0, L, R, mat, alpha, beta, eta2,
                 inv_wdx, q, a, drho, grad_v):
     n = start.shape[0] - 1
     s = _CS / (h * h * h)
@@ -66,9 +67,12 @@ def interaction(start, nbr, h, r2max, x, v, m, rho, p, tau, c0, L, R, alpha, bet
                 pi = (-alpha * 0.5 * (c0[i] + c0[j]) * phi + beta * phi * phi) / (0.5 * (rho[i] + rho[j]))
                 sxx -= pi
                 syy -= pi
-            ax += mj * (sxx * gx + sxy * gy)
-            ay += mj * (sxy * gx + syy * gy)
-            dr += mj * (vx * gx + vy * gy)
+            ax += mj * (sxx * gx0 + sxy * gy0)
+            ay += mj * (sxy * gx0 + syy * gy0)
+            d = mj * (vx * gx + vy * gy)
+            if mat[i] != mat[j]:
+                d *= rho[i] / rho[j]
+            dr += d
             vj = mj / rho[j]
             g00 -= vx * vj * gx
             g01 -= vx * vj * gy
@@ -89,11 +93,6 @@ def run_interaction(sim) -> None:
     ast = sim.config.terms.artificial_stress
     wdx = sim.kernel.w(sim.dx, sim.h)
     interaction(sim.nl.start, sim.nl.nbr, sim.h, (2.0 * sim.h) ** 2, f["x"], f["v"], f["m"],
-                f["rho"], f["p"], f["tau"], f["c0"], f["L"], f["R"], av.alpha, av.beta,
+                f["rho"], f["p"], f["tau"], f["c0"], f["L"], f["R"], f["mat"], av.alpha, av.beta,
                 (av.eta * sim.h) ** 2, 1.0 / wdx, ast.q, f["a"], f["drho"], f["grad_v"])
 
-
-def zero(sim):
-    for name in ("a", "drho"):
-        sim.store.arrays[name].fill(0.0)
-    return np

@@ -72,6 +72,8 @@ CORE_FIELDS = (
     FieldSpec("drho", "kg m-3 s-1", "density rate", role="accumulator", rate_of="rho"),
     FieldSpec("dtau", "Pa s-1", "deviatoric stress rate", SYM2, role="accumulator", rate_of="tau"),
     FieldSpec("p", "Pa", "pressure", role="derived"),
+    FieldSpec("v_extra", "m s-1", "extra drift velocity added to v when moving particles "
+              "(e.g. XSPH)", SPACE, role="accumulator"),
 )
 
 

@@ -67,6 +67,7 @@ class Simulation:
                              if s.role == "accumulator" and n in produced]
         self.integrated = [(s.rate_of, n) for n, s in registry.fields.specs.items()
                            if s.role == "accumulator" and s.rate_of and n in produced]
+        self.has_extra_drift = "v_extra" in produced
         self.integrator = registry.integrators[config.time.integrator].obj()
 
         from .neighbours import NeighbourList
@@ -217,9 +218,16 @@ class Simulation:
             self.timings[f"pass:{compiled.pass_.stage}"] += _time.perf_counter() - t0
         if self.fixed_rows is not None:
             for name in self.accumulators:
-                if self.registry.fields[name].rate_of in ("v",):
+                if self.registry.fields[name].rate_of == "v" or name == "v_extra":
                     A[name][self.fixed_rows] = 0.0
         self.rates_current = True
+
+    def drift_velocity(self):
+        """The velocity particles move with: v, plus ``v_extra`` when a term produces it."""
+        A = self.store.arrays
+        if self.has_extra_drift:
+            return A["v"] + A["v_extra"]
+        return A["v"]
 
     def refresh_state(self) -> None:
         """Re-run the ``state`` stage (EOS, ...) on the current state without touching the rates.

@@ -12,7 +12,8 @@ Second order in x and v, time-reversible for velocity-independent forces.
 
 symplectic_euler: v += dt a (and rho, tau alike), then x += dt v. First order, one evaluation.
 
-Clamped particles (``fixed``) have a = 0 and v = 0, so they never move.
+Particles move with ``sim.drift_velocity()``: v, plus ``v_extra`` when a term (e.g. ``xsph``)
+produces it. Clamped particles (``fixed``) have a = 0, v = 0 and v_extra = 0: they never move.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ class Leapfrog:
             y = getattr(f, s)
             y += 0.5 * dt * getattr(f, r)
             half[s] = y.copy()
-        f.x[...] += dt * f.v
+        f.x[...] += dt * sim.drift_velocity()
         for s, r in sim.integrated:
             getattr(f, s)[...] += 0.5 * dt * getattr(f, r)
         sim.evaluate()
@@ -56,7 +57,7 @@ class SymplecticEuler:
         f = sim.f
         for s, r in sim.integrated:
             getattr(f, s)[...] += dt * getattr(f, r)
-        f.x[...] += dt * f.v
+        f.x[...] += dt * sim.drift_velocity()
         sim.rates_current = False
 
 

@@ -6,10 +6,12 @@
 With full kernel support the bracket is the identity; with the correction the SPH gradient
 sum_j V_j (f_j - f_i) grad^C W_ij reproduces the gradient of any linear field exactly.
 
-Fallback: where the bracket is near-singular (isolated particles, sparse splashes, the edge
-of a free surface with few neighbours) its inverse would amplify noise. If its determinant is
-below ``min_determinant`` (the full-support value is 1), L is the identity there: the plain
-kernel gradient is used for that particle.
+Fallback: where the bracket is far from the identity - truncated support at a free surface
+(det ~ 0.5), corners (~0.1), isolated particles and sparse splashes (~0) - its inverse amplifies
+noise. If its determinant is below ``min_determinant`` (default 0.7; the full-support value is
+1), L is the identity there: the plain kernel gradient is used for that particle. Measured on
+the rubber rings at paper resolution: with the correction also at the free surface (0.05) the
+rings tear at their outer fibre at t ~ 0.8 ms; with 0.7 they stay intact (docs/physics.md).
 """
 
 import numba
@@ -22,7 +24,7 @@ from hydrosph.terms import PairTerm, TermParams
 
 class KGCParams(TermParams):
     min_determinant: float = Field(
-        0.05, ge=0.0, le=1.0,
+        0.7, ge=0.0, le=1.0,
         description="fall back to the plain gradient where det(L^-1) is below this [1]; "
         "full support gives 1")
 

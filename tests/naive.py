@@ -31,7 +31,7 @@ def pairs(x, h):
     return xij, r, w, g
 
 
-def kgc_matrix(x, m, rho, h, min_det=0.05):
+def kgc_matrix(x, m, rho, h, min_det=0.7):
     """L_i = [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1 (Eq 16), identity where det < min_det."""
     xij, r, w, g = pairs(x, h)
     V = m / rho
@@ -144,3 +144,9 @@ def repulsion(x, c0, m, h, dd, strength=0.01, between=None):
             F = strength * cs**2 * (1 - r / dd) * fe * xij / r**2
             a[i] += F * 2 * m[j] / (m[i] + m[j])
     return a
+
+
+def xsph(v, m, rho, w, eps):
+    rij = 0.5 * (rho[:, None] + rho[None, :])
+    vji = v[None, :, :] - v[:, None, :]
+    return eps * np.einsum("j,ij,ij,ijk->ik", m, 1.0 / rij, w, vji)

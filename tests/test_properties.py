@@ -15,7 +15,8 @@ def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
     v_lin = x @ A.T + np.array([0.2, -0.1])
     bodies[0].v = v_lin
     interior = np.all((x > 2.5 * DX) & (x < 10.5 * DX), axis=1)
-    sim = evaluate({"kgc": {}, "velocity_gradient": {}}, bodies)
+    # min_determinant 0.05: correct the free surface too, only corners fall back
+    sim = evaluate({"kgc": {"min_determinant": 0.05}, "velocity_gradient": {}}, bodies)
     with_kgc = sim.store.arrays["grad_v"]
     corrected = ~np.all(sim.store.arrays["L"] == [1.0, 0.0, 0.0, 1.0], axis=1)
     plain = evaluate({"velocity_gradient": {}}, bodies).store.arrays["grad_v"]
@@ -24,6 +25,11 @@ def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
     # only corner particles (det below min_determinant) fall back to the plain gradient
     assert corrected.sum() >= len(x) - 8 and corrected[interior].all()
     assert err_kgc < 1e-10  # round-off, at every corrected particle (edges included)
+    # the default (0.7) corrects the interior and leaves the free surface on the plain gradient
+    L = evaluate({"kgc": {}, "velocity_gradient": {}}, bodies).store.arrays["L"]
+    plain_rows = np.all(L == [1.0, 0.0, 0.0, 1.0], axis=1)
+    edge = ~np.all((x > 1.5 * DX) & (x < 11.5 * DX), axis=1)
+    assert not plain_rows[interior].any() and plain_rows[edge].mean() > 0.5
     assert err_plain > 0.05  # disordered particles: plain SPH is visibly off even inside
 
 
@@ -69,13 +75,15 @@ def test_rigid_rotation_creates_no_deviatoric_stress():
     omega = 40.0
     c = x.mean(axis=0)
     bodies[0].v = omega * np.column_stack([-(x[:, 1] - c[1]), x[:, 0] - c[0]])
-    sim = evaluate({"kgc": {}, "velocity_gradient": {}, "jaumann": {}}, bodies)
+    sim = evaluate({"kgc": {"min_determinant": 0.05}, "velocity_gradient": {}, "jaumann": {}},
+                   bodies)
     corrected = ~np.all(sim.store.arrays["L"] == [1.0, 0.0, 0.0, 1.0], axis=1)
     assert corrected.sum() >= len(x) - 8
     dtau = sim.store.arrays["dtau"][corrected]
     assert np.abs(dtau).max() < 1e-6 * 2 * 1e6 * omega  # round-off relative to 2 G omega
     # an existing stress is only rotated: d tau/dt = tau W^T + W tau, trace-free change
-    sim2 = evaluate({"kgc": {}, "velocity_gradient": {}, "jaumann": {}}, bodies,
+    sim2 = evaluate({"kgc": {"min_determinant": 0.05}, "velocity_gradient": {}, "jaumann": {}},
+                    bodies,
                     tau=np.tile([3e4, 1e4, -2e4], (len(x), 1)))
     d = sim2.store.arrays["dtau"]
     ref = naive.jaumann(np.tile([0.0, -omega, omega, 0.0], (len(x), 1)),

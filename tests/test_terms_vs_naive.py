@@ -171,3 +171,10 @@ def test_repulsion_matches_naive_and_forces_are_equal_and_opposite():
     scale = (m[:, None] * np.abs(a)).sum(axis=0)
     assert np.all(np.abs(on_a + on_b) < 1e-13 * scale)
     assert np.all(np.abs(on_a) > 1e-3 * scale)
+
+
+def test_xsph():
+    bodies, x, v, rho, tau, m, w, g = setup(False)
+    sim = evaluate({"xsph": {"eps": 0.5}}, bodies)
+    ref = naive.xsph(v, m, rho, w, 0.5)
+    np.testing.assert_allclose(sim.store.arrays["v_extra"], ref, rtol=1e-10, atol=1e-12 * abs(ref).max())
