@@ -220,11 +220,24 @@ def _unwrap(ann) -> list:
     return []
 
 
-def format_validation_error(exc: ValidationError, model, source: str) -> str:
+def _shown(loc: tuple, raw) -> tuple:
+    """The location as the user wrote it: without union tags (``materials.x.elastic_solid.y``)."""
+    out, node = [], raw
+    for part in loc:
+        if isinstance(node, dict) and part not in node and node.get("type") == part:
+            continue  # pydantic's discriminated-union tag
+        out.append(part)
+        node = node.get(part) if isinstance(node, dict) else (
+            node[part] if isinstance(node, list) and isinstance(part, int) and part < len(node)
+            else None)
+    return tuple(out)
+
+
+def format_validation_error(exc: ValidationError, model, source: str, raw=None) -> str:
     lines = [f"invalid configuration ({source}):"]
     for err in exc.errors():
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-        where = ".".join(str(p) for p in loc) or "(top level)"
+        where = ".".join(str(p) for p in _shown(loc, raw)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             _, allowed = _describe(model, loc)
@@ -247,7 +260,7 @@ def validate_config(raw: dict, registry: Registry, source: str = "config"):
     try:
         cfg = model.model_validate(raw)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, model, source)) from None
+        raise ConfigError(format_validation_error(exc, model, source, raw)) from None
     _check_finite(raw, source)
     return cfg
 

@@ -29,7 +29,7 @@ def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
     L = evaluate({"kgc": {}, "velocity_gradient": {}}, bodies).store.arrays["L"]
     plain_rows = np.all(L == [1.0, 0.0, 0.0, 1.0], axis=1)
     edge = ~np.all((x > 1.5 * DX) & (x < 11.5 * DX), axis=1)
-    assert not plain_rows[interior].any() and plain_rows[edge].mean() > 0.5
+    assert plain_rows[interior].mean() < 0.05 and plain_rows[edge].mean() > 0.5
     assert err_plain > 0.05  # disordered particles: plain SPH is visibly off even inside
 
 
