@@ -24,8 +24,10 @@ def summarise(ds: xr.Dataset) -> dict:
     gap = x[:, ~left, 0].min(axis=1) - x[:, left, 0].max(axis=1)
     dx0 = float(ds.attrs["dx"])
     contact = t[np.argmax(gap < 1.5 * dx0)] if (gap < 1.5 * dx0).any() else np.nan
-    after = np.flatnonzero((t > contact) & (gap > 3 * dx0))
-    separate = t[after[0]] if after.size else np.nan
+    # separated: from this frame on the gap stays above 3 dx
+    apart = (t > contact) & (gap > 3 * dx0)
+    stays = np.flip(np.cumprod(np.flip(apart))).astype(bool)
+    separate = t[np.argmax(stays)] if stays.any() else np.nan
     width = np.ptp(x[:, left, 0], axis=1)
     height = np.ptp(x[:, left, 1], axis=1)
     d = ds.probe_displacement
