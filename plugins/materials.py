@@ -16,28 +16,36 @@ from hydrosph.fields import FieldSpec
 from hydrosph.pluginmanager import hookimpl
 
 
-class ElasticSolidParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class _WeaklyCompressible(BaseModel):
+    """rho0 and either a modulus (named by ``_modulus``) or c0; c0 = sqrt(modulus / rho0) (Eq 8)."""
 
-    type: Literal["elastic_solid"] = "elastic_solid"
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    _modulus = ""
+
     density: float = Field(gt=0, le=1e5, description="reference density rho0 [kg m-3]")
-    shear_modulus: float = Field(ge=0, le=1e13, description="shear modulus G [Pa]")
-    bulk_modulus: float | None = Field(None, gt=0, le=1e13,
-                                       description="bulk modulus K [Pa]; c0 = sqrt(K/rho0)")
     sound_speed: float | None = Field(None, gt=0, le=1e5,
-                                      description="sound speed c0 [m s-1] (instead of bulk_modulus)")
+                                      description="sound speed c0 [m s-1] (instead of the modulus)")
 
     @model_validator(mode="after")
     def _one_of(self):
-        if (self.bulk_modulus is None) == (self.sound_speed is None):
-            raise ValueError("give exactly one of bulk_modulus [Pa] or sound_speed [m s-1]")
+        if (getattr(self, self._modulus) is None) == (self.sound_speed is None):
+            raise ValueError(f"give exactly one of {self._modulus} [Pa] or sound_speed [m s-1]")
         return self
 
     @property
     def c0(self) -> float:
         if self.sound_speed is not None:
             return self.sound_speed
-        return math.sqrt(self.bulk_modulus / self.density)
+        return math.sqrt(getattr(self, self._modulus) / self.density)
+
+
+class ElasticSolidParams(_WeaklyCompressible):
+    _modulus = "bulk_modulus"
+
+    type: Literal["elastic_solid"] = "elastic_solid"
+    shear_modulus: float = Field(ge=0, le=1e13, description="shear modulus G [Pa]")
+    bulk_modulus: float | None = Field(None, gt=0, le=1e13,
+                                       description="bulk modulus K [Pa]; c0 = sqrt(K/rho0)")
 
 
 class ElasticSolid:
@@ -52,28 +60,13 @@ class ElasticSolid:
         return {"rho0": params.density, "c0": params.c0, "G": params.shear_modulus}
 
 
-class FluidParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class FluidParams(_WeaklyCompressible):
+    _modulus = "compressibility_modulus"
 
     type: Literal["fluid"] = "fluid"
-    density: float = Field(gt=0, le=1e5, description="reference density rho0 [kg m-3]")
     compressibility_modulus: float | None = Field(
         None, gt=0, le=1e13, description="compressibility modulus zeta [Pa]; c0 = sqrt(zeta/rho0)")
-    sound_speed: float | None = Field(None, gt=0, le=1e5,
-                                      description="sound speed c0 [m s-1] (instead of zeta)")
     viscosity: float = Field(1.0e-3, ge=0, le=1e6, description="dynamic viscosity mu [Pa s]")
-
-    @model_validator(mode="after")
-    def _one_of(self):
-        if (self.compressibility_modulus is None) == (self.sound_speed is None):
-            raise ValueError("give exactly one of compressibility_modulus [Pa] or sound_speed [m s-1]")
-        return self
-
-    @property
-    def c0(self) -> float:
-        if self.sound_speed is not None:
-            return self.sound_speed
-        return math.sqrt(self.compressibility_modulus / self.density)
 
 
 class Fluid:
