@@ -79,17 +79,22 @@ class OutputWriter:
         body[:] = np.array([sim.body_names[g] for g in groups], dtype=object)
         mat = var("material", str, ("particle",), None, "material of the particle")
         mat[:] = np.array([sim.material_names[g] for g in groups], dtype=object)
-        var("mass", "f8", ("particle",), cat["m"].units, "particle mass")[:] = sim.store.by_id("m")
-        var("fixed", "i1", ("particle",), "1", "1 for clamped particles")[:] = sim.store.by_id("fixed")
+        mass = var("mass", "f8", ("particle",), cat["m"].units, "particle mass")
+        mass[:] = sim.store.by_id("m")
+        fixed = var("fixed", "i1", ("particle",), "1", "1 for clamped particles")
+        fixed[:] = sim.store.by_id("fixed")
+        # CF: body and material are auxiliary coordinates of every per-particle variable
+        mass.coordinates = fixed.coordinates = "body material"
         var("probe_particle", "i8", ("probe",), None, "particle id of each probe")[:] = sim.probe_pids
         self.frame_vars = []
         for name, fld, dims, long_name in FRAME_VARS:
             chunks = [1 if d == "time" else ds.dimensions[d].size for d in dims]
             v = var(name, prec, dims, cat[fld].units, long_name, chunksizes=chunks)
+            v.coordinates = "body material"
             self.frame_vars.append((v, fld))
-        var("probe_position", "f8", ("probe_time", "probe", "space"), "m", "probe particle position")
-        var("probe_displacement", "f8", ("probe_time", "probe", "space"), "m",
-            "probe displacement from its initial position")
+        for name, long_name in (("probe_position", "probe particle position"),
+                                ("probe_displacement", "probe displacement from its initial position")):
+            var(name, "f8", ("probe_time", "probe", "space"), "m", long_name).coordinates = "probe_particle"
         # global attributes
         cfg = sim.config
         from . import __version__

@@ -102,3 +102,8 @@ def test_every_term_can_be_toggled_off(term, tmp_path):
     assert term not in ds.attrs["terms"].split(", ")
     assert np.isfinite(ds.position.values).all()
     ds.close()
+
+
+def test_body_and_material_are_coordinates(coarse):
+    assert "body" in coarse.coords and "material" in coarse.coords
+    assert coarse.position.sel(particle=0).body.item() == "ring_left"
