@@ -28,7 +28,11 @@ output:
   every: 5.0e-5
   probe_every: 1.0e-6
 terms:
-  kgc: {enabled: true}
+  # KGC: corrected kinematics (continuity, velocity_gradient) at interior particles (det M >= 0.7),
+  # force terms on the plain gradient: the measured defaults that keep the rings intact
+  # (docs/physics.md, 'Where KGC is applied'); the paper's literal variant: min_determinant 0.05
+  # and `gradient: corrected` on momentum, artificial_viscosity and artificial_stress.
+  kgc: {enabled: true, min_determinant: 0.7}
   eos: {enabled: true}
   continuity: {enabled: true}
   momentum: {enabled: true}
