@@ -108,6 +108,24 @@ def _table(model: dict, defs: dict, skip: tuple[str, ...] = ()) -> list[str]:
     return out
 
 
+
+def _plugin_sections(table, tag: str) -> list[str]:
+    """One section per registered case/material: heading, first doc line, parameter table."""
+    L = []
+    for name, entry in sorted(table.items()):
+        params = entry.obj.Params
+        m = params.model_json_schema()
+        L += [f"### `{tag}: {name}`  (plugin `{entry.plugin}`)", "",
+              (entry.obj.__doc__ or "").strip().splitlines()[0], ""]
+        L += _table(m, m.get("$defs", {}))
+        modulus = getattr(params, "__private_attributes__", {}).get("_modulus")
+        if modulus is not None:  # weakly-compressible materials: a modulus or c0
+            mod = modulus.default
+            L += ["", f"Give exactly one of `{mod}` and `sound_speed`; "
+                  f"c0 = sqrt({mod} / density) or c0 = sound_speed."]
+        L += [""]
+    return L
+
 def generate(with_plugins: bool) -> str:
     if not with_plugins:
         os.environ["HYDROSPH_DISABLE_PLUGIN_AUTOLOAD"] = "1"
@@ -182,26 +200,13 @@ def generate(with_plugins: bool) -> str:
           "is registered). `null` (the default) is only valid when bodies are passed from "
           "Python: `hydrosph.run(config, bodies=[...])`; bodies given from Python replace the "
           "case even when one is configured.", ""]
-    for name, entry in sorted(registry.cases.items()):
-        m = entry.obj.Params.model_json_schema()
-        L += [f"### `case.type: {name}`  (plugin `{entry.plugin}`)", "",
-              (entry.obj.__doc__ or "").strip().splitlines()[0], ""]
-        L += _table(m, m.get("$defs", {}))
-        L += [""]
+    L += _plugin_sections(registry.cases, "case.type")
 
     # materials
     L += ["## `materials.<name>`", "",
           "**Required.** A mapping from material name (referenced by bodies, by "
           "`case.material`, and by `between`/`on`) to a material model selected by `type`.", ""]
-    for name, entry in sorted(registry.materials.items()):
-        m = entry.obj.Params.model_json_schema()
-        L += [f"### `type: {name}`  (plugin `{entry.plugin}`)", "",
-              (entry.obj.__doc__ or "").strip().splitlines()[0], ""]
-        L += _table(m, m.get("$defs", {}))
-        if name == "elastic_solid":
-            L += ["", "Give exactly one of `bulk_modulus` and `sound_speed`; "
-                  "c0 = sqrt(bulk_modulus / density) or c0 = sound_speed."]
-        L += [""]
+    L += _plugin_sections(registry.materials, "type")
 
     # probes
     L += ["## `probes.<name>`", "",

@@ -18,7 +18,7 @@ def setup(kgc, tau_on=True, seed=1):
     m = rho * DX**2
     _, r, w, g = naive.pairs(x, H)
     mode = {True: "corrected", False: "plain"}.get(kgc, kgc)
-    if mode != "plain" or kgc == "plain":
+    if kgc:
         L = naive.kgc_matrix(x, m, rho, H)
         g = {"plain": g, "corrected": naive.corrected(g, L), "symmetric": naive.symmetric(g, L)}[mode]
     return bodies, x, v, rho, (tau if tau_on else None), m, w, g
