@@ -29,7 +29,7 @@ import numpy as np
 
 from .scheduler import Pass, Plan
 
-CODEGEN_VERSION = "1"
+CODEGEN_VERSION = "2"
 
 
 def cache_dir() -> Path:
@@ -75,19 +75,21 @@ def _store(spec, name: str, k: int, value: str, op: str) -> str:
 
 
 def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
-                         const_names: list[list[str]]) -> tuple[str, dict]:
+                         const_names: list[list[str]],
+                         rows: list[bool] | None = None) -> tuple[str, dict]:
     """Source of the driver for one pass, and the globals it imports (name -> object)."""
     fields = plan.fields
+    rows = list(rows) if rows is not None else [False] * len(p.terms)
     src = _Src()
     imports: dict[str, object] = {}
     for k, t in enumerate(p.terms):
         imports[f"_T{k}"] = t.cls
     outputs = []
     for t in p.terms:
-        for fname in (*t.cls.writes, *t.cls.accumulates):
+        for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.accumulates):
             if fname not in outputs:
                 outputs.append(fname)
-    any_mask = any(masks)
+    any_mask = any(masks) or any(rows)
     src(0, "import numba")
     src(0, "from collections import namedtuple")
     src(0, "from math import sqrt")
@@ -110,7 +112,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
     src(0, "")
     src(0, "@numba.njit(parallel=True, nogil=True, error_model='numpy', cache=CACHE)")
     if p.kind == "pair":
-        src(0, "def run(start, nbr, h, r2max, f, CV, M):")
+        src(0, "def run(start, nbr, h, r2max, f, CV, M, R):")
         src(1, "n = start.shape[0] - 1")
         src(1, "x = f.x")
     else:
@@ -123,6 +125,8 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
     for k in range(len(p.terms)):
         if masks[k]:
             src(1, f"m{k} = M[{k}]")
+        if rows[k]:
+            src(1, f"rm{k} = R[{k}]")
     modes = [plan.gradient_of(t) for t in p.terms] if p.kind == "pair" else []
     corrected = "corrected" in modes
     symmetric = "symmetric" in modes
@@ -135,6 +139,12 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
         args = ", ".join(f"CV[{offsets[k] + q}]" for q in range(len(names))) or "0.0"
         src(2, f"c{k} = _C{k}({args})")
     if p.kind == "pair":
+        for k in range(len(p.terms)):
+            if rows[k]:
+                src(2, f"r{k} = rm{k}[gi] != 0")
+        if all(rows):  # every term restricted to some rows: skip the others entirely
+            src(2, f"if not ({' or '.join(f'r{k}' for k in range(len(p.terms)))}):")
+            src(3, "continue")
         src(2, "xi = x[i, 0]")
         src(2, "yi = x[i, 1]")
         if corrected or symmetric:
@@ -147,7 +157,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                     src(2, f"{v} = 0.0")
         own: dict[int, list[str]] = {}
         for k, t in enumerate(p.terms):
-            ncomp = sum(fields[fn].ncomp for fn in t.cls.writes)
+            ncomp = sum(fields[fn].ncomp for fn in (*t.cls.writes, *t.cls.overrides))
             own[k] = [f"s{k}_{c}" for c in range(ncomp)]
             for v in own[k]:
                 src(2, f"{v} = 0.0")
@@ -173,8 +183,9 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
             src(3, "gj = g[j]")
         for k, t in enumerate(p.terms):
             ind = 3
-            if masks[k]:
-                src(3, f"if m{k}[gi, gj] != 0:")
+            cond = ([f"r{k}"] if rows[k] else []) + ([f"m{k}[gi, gj] != 0"] if masks[k] else [])
+            if cond:
+                src(3, f"if {' and '.join(cond)}:")
                 ind = 4
             grad = {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"}[modes[k]]
             src(ind, f"t{k} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
@@ -188,17 +199,21 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                     pos += 1
         # write this row
         for k, t in enumerate(p.terms):
-            if not t.cls.writes:
+            if not (t.cls.writes or t.cls.overrides):
                 continue
+            ind = 2
+            if rows[k]:
+                src(2, f"if r{k}:")
+                ind = 3
             if t.cls.finish is not None:
-                src(2, f"u{k} = _f{k}(i, ({', '.join(own[k])},), f, c{k})")
+                src(ind, f"u{k} = _f{k}(i, ({', '.join(own[k])},), f, c{k})")
                 vals = [f"u{k}[{c}]" for c in range(len(own[k]))]
             else:
                 vals = own[k]
             pos = 0
-            for fname in t.cls.writes:
+            for fname in (*t.cls.writes, *t.cls.overrides):
                 for c in range(fields[fname].ncomp):
-                    src(2, _store(fields[fname], fname, c, vals[pos], "="))
+                    src(ind, _store(fields[fname], fname, c, vals[pos], "="))
                     pos += 1
         for fname, names in acc_names.items():
             for c, v in enumerate(names):
@@ -211,7 +226,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                 ind = 3
             src(ind, f"t{k} = _b{k}(i, f, c{k})")
             pos = 0
-            for fname in t.cls.writes:
+            for fname in (*t.cls.writes, *t.cls.overrides):
                 for c in range(fields[fname].ncomp):
                     src(ind, _store(fields[fname], fname, c, f"t{k}[{pos}]", "="))
                     pos += 1
@@ -231,8 +246,8 @@ class CompiledPass:
 
 
 def compile_pass(p: Pass, plan: Plan, kernel, masks: list[bool],
-                 const_names: list[list[str]]) -> CompiledPass:
-    body, imports = generate_pass_source(p, plan, kernel, masks, const_names)
+                 const_names: list[list[str]], rows: list[bool] | None = None) -> CompiledPass:
+    body, imports = generate_pass_source(p, plan, kernel, masks, const_names, rows)
     refs = {name: _importable(obj) for name, obj in imports.items()}
     if all(refs.values()):
         header = [f"# generated by hydrosph.codegen v{CODEGEN_VERSION}; do not edit"]

@@ -10,6 +10,7 @@ names each offending field, what was given and what is expected.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -18,6 +19,24 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from .errors import ConfigError
 from .registry import Registry
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML 1.2 booleans: only true/false (YAML 1.1 also reads on/off/yes/no as booleans, which
+    would turn the key ``on:`` of a term into True)."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+    list("tTfF"))
+
+
+def yaml_load(text: str):
+    """Parse YAML text the way hydrosph configs are read (YAML 1.2 booleans)."""
+    return yaml.load(text, Loader=_Loader)
 
 
 class Strict(BaseModel):
@@ -61,6 +80,10 @@ class ProbeConfig(Strict):
                                       "the body is tracked")
 
 
+class GaugeConfig(Strict):
+    x: float = Field(description="horizontal position of the water-level gauge [m]")
+
+
 def _union(models: list[type[BaseModel]]):
     if not models:
         return Any
@@ -99,6 +122,9 @@ def make_config_model(registry: Registry) -> type[BaseModel]:
                              "absent here is off; `enabled: false` switches a listed one off")
         probes: dict[str, ProbeConfig] = Field(default_factory=dict,
                                                description="extra tracked particles by name")
+        gauges: dict[str, GaugeConfig] = Field(
+            default_factory=dict, description="extra water-level gauges by name (the case may "
+            "define its own); output gauge_level(probe_time, gauge) [m]")
         threads: int | None = Field(None, ge=1, le=1024, description="numba threads; null = all")
 
         @model_validator(mode="after")
@@ -133,7 +159,7 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     if not key or any(not part for part in key.split(".")):
         raise ConfigError(f"--set {item!r}: empty key; expected dotted.key=value")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = yaml_load(raw) if raw.strip() else None
     except yaml.YAMLError as exc:
         raise ConfigError(f"--set {item!r}: value is not valid YAML ({exc.problem})") from None
     return key.split("."), value
@@ -160,7 +186,7 @@ def read_yaml(path: str | Path) -> dict:
     if not p.is_file():
         raise ConfigError(f"config file not found: {p}")
     try:
-        raw = yaml.safe_load(p.read_text())
+        raw = yaml_load(p.read_text())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""

@@ -66,6 +66,8 @@ CORE_FIELDS = (
     FieldSpec("group", "1", "body index of the particle", role="state", dtype="int32"),
     FieldSpec("mat", "1", "material index of the particle (order of `materials:`)", role="state",
               dtype="int32"),
+    FieldSpec("phase", "1", "0 fluid, 1 solid, 2 wall (from the material)", role="state",
+              dtype="int32"),
     FieldSpec("fixed", "1", "1 where the particle is clamped (not moved by the integrator)",
               role="state", dtype="int8"),
     FieldSpec("a", "m s-2", "acceleration", SPACE, role="accumulator", rate_of="v"),

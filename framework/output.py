@@ -1,6 +1,6 @@
 """The only module that knows netCDF/xarray: the output contract.
 
-Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), probe, probe_time.
+Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), probe, probe_time, gauge.
 Frames are appended as the run goes to ``OUT.partial`` (valid after every flush; another process
 can read it with ``HDF5_USE_FILE_LOCKING=FALSE``), renamed to ``OUT`` at the end; global
 attributes carry the resolved config, the plan, the enabled terms, dx, h, dt and the version.
@@ -55,6 +55,7 @@ class OutputWriter:
         ds.createDimension("component", 3)
         ds.createDimension("probe", len(sim.probe_names))
         ds.createDimension("probe_time", None)
+        ds.createDimension("gauge", len(sim.gauge_names))
 
         def var(name, dtype, dims, units, long_name, **kw):
             v = ds.createVariable(name, dtype, dims, **kw)
@@ -85,6 +86,12 @@ class OutputWriter:
         fixed[:] = sim.store.by_id("fixed")
         # CF: body and material are auxiliary coordinates of every per-particle variable
         mass.coordinates = fixed.coordinates = "body material"
+        ga = var("gauge", str, ("gauge",), None, "water-level gauge name")
+        for k, name in enumerate(sim.gauge_names):
+            ga[k] = name
+        var("gauge_x", "f8", ("gauge",), "m", "horizontal position of the gauge")[:] = sim.gauge_x
+        var("gauge_level", "f8", ("probe_time", "gauge"), "m",
+            "water level at the gauge (top of the connected fluid column)").coordinates = "gauge_x"
         var("probe_particle", "i8", ("probe",), None, "particle id of each probe")[:] = sim.probe_pids
         self.frame_vars = []
         for name, fld, dims, long_name in FRAME_VARS:
@@ -125,7 +132,8 @@ class OutputWriter:
             v[k] = self.sim.store.by_id(fld)
         self.nframe += 1
 
-    def write_probes(self, times: list[float], positions: list[np.ndarray]) -> None:
+    def write_probes(self, times: list[float], positions: list[np.ndarray],
+                     levels: list[np.ndarray] | None = None) -> None:
         if not times:
             return
         k = self.nprobe
@@ -136,6 +144,8 @@ class OutputWriter:
         if pos.shape[1]:
             self.ds["probe_position"][k:k + m] = pos
             self.ds["probe_displacement"][k:k + m] = pos - x0[None]
+        if levels and len(self.sim.gauge_names):
+            self.ds["gauge_level"][k:k + m] = np.asarray(levels)
         self.nprobe += m
 
     def sync(self) -> None:

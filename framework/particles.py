@@ -83,6 +83,9 @@ class CaseGeometry:
     probes: dict[str, ProbeRef] = field(default_factory=dict)
     #: name -> x position [m] of water-level gauges (fluid cases)
     gauges: dict[str, float] = field(default_factory=dict)
+    #: fluid body name -> height [m] of its free surface: the body starts in hydrostatic
+    #: balance, rho = rho0 + rho0 |g| (surface - y) / c0^2 (Eq 8), when gravity is enabled
+    hydrostatic: dict[str, float] = field(default_factory=dict)
 
 
 _FIELDS_PREFIX = "Fields__"

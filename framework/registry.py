@@ -71,7 +71,7 @@ class Registry:
         """After all plugins registered: every declared field must exist in the catalogue."""
         for entry in self.terms.values():
             for cls in (entry.obj, *entry.obj.companions):
-                for attr in ("reads", "writes", "accumulates"):
+                for attr in ("reads", "writes", "overrides", "accumulates"):
                     for name in getattr(cls, attr):
                         if name not in self.fields:
                             raise PluginError(
@@ -79,7 +79,7 @@ class Registry:
                                 f"'{name}'; declare it in the term's `fields` or use one of: "
                                 f"{', '.join(sorted(self.fields.names()))}"
                             )
-                for name in cls.writes:
+                for name in (*cls.writes, *cls.overrides):
                     if self.fields[name].role != "derived":
                         raise PluginError(
                             f"term '{cls.name}' writes '{name}', a {self.fields[name].role} "

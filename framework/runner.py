@@ -83,6 +83,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
     wall0 = _time.perf_counter()
     probe_t: list[float] = []
     probe_x: list[np.ndarray] = []
+    probe_g: list[np.ndarray] = []
     every = config.output.every
     probe_every = config.output.probe_every
     try:
@@ -99,8 +100,8 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
                 sim.refresh_state()  # pressure from the density being written
                 sim.check_finite()
                 writer.write_frame(t)
-                writer.write_probes(probe_t, probe_x)
-                probe_t, probe_x = [], []
+                writer.write_probes(probe_t, probe_x, probe_g)
+                probe_t, probe_x, probe_g = [], [], []
                 writer.sync()
                 if pm is not None:
                     pm.hook.hydrosph_output_written(simulation=sim, path=writer.tmp, time=t)
@@ -108,6 +109,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
             if probe_every is None or t >= next_probe - eps:
                 probe_t.append(t)
                 probe_x.append(sim.probe_positions())
+                probe_g.append(sim.gauge_levels())
                 if probe_every is not None:
                     next_probe = (round(t / probe_every) + 1) * probe_every
             done = (nsteps is not None and sim.step_count >= nsteps) or t >= tc.t_end * (1 - 1e-12)
@@ -124,7 +126,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
                 pm.hook.hydrosph_step_end(simulation=sim, step=sim.step_count, time=sim.t)
             wall = _time.perf_counter() - wall0
             bar.update(sim.t, sim.step_count / max(wall, 1e-9))
-        writer.write_probes(probe_t, probe_x)
+        writer.write_probes(probe_t, probe_x, probe_g)
         sim.check_finite()
         status = "completed"
     except KeyboardInterrupt:

@@ -79,14 +79,18 @@ class Plan:
                     bits.append("reads " + ", ".join(t.cls.reads))
                 if t.cls.writes:
                     bits.append("writes " + ", ".join(t.cls.writes))
+                if t.cls.overrides:
+                    bits.append("overrides " + ", ".join(t.cls.overrides) + " on its particles")
                 if t.cls.accumulates:
                     bits.append("adds to " + ", ".join(t.cls.accumulates))
                 if p.kind == "pair" and self.gradient_of(t) != "plain":
                     bits.append(f"{self.gradient_of(t)} gradient")
-                sel = t.params.between if p.kind == "pair" else t.params.on
-                if sel:
-                    bits.append("only " + (", ".join("-".join(s) for s in sel)
-                                           if p.kind == "pair" else ", ".join(sel)))
+                on = t.params.on or t.cls.default_on
+                if on:
+                    bits.append("on " + ", ".join(on))
+                between = t.params.between or t.cls.default_between
+                if p.kind == "pair" and between:
+                    bits.append("only between " + ", ".join("-".join(s) for s in between))
                 eq = f" ({t.cls.equations})" if t.cls.equations else ""
                 via = f" [with {t.config_key}]" if t.config_key != t.name else ""
                 lines.append(f"     - {t.name}{eq}{via}: " + "; ".join(bits))
@@ -130,6 +134,31 @@ def build_plan(selected: dict[str, TermParams], registry: Registry) -> Plan:
                     f"the field an accumulator"
                 )
             owner[fname] = t
+    overridden: dict[str, list[ActiveTerm]] = {}
+    for t in active:
+        for fname in t.cls.overrides:
+            if fname not in owner:
+                raise PlanError(
+                    f"term '{t.name}' overrides field '{fname}' on its particles, but no enabled "
+                    f"term writes it; enable its owner or disable terms.{t.config_key}")
+            if STAGE_ORDER[owner[fname].stage] >= STAGE_ORDER[t.stage]:
+                raise PlanError(
+                    f"term '{t.name}' (stage {t.stage}) overrides field '{fname}', whose owner "
+                    f"'{owner[fname].name}' runs in stage {owner[fname].stage}; an override must "
+                    f"run in a later stage")
+            overridden.setdefault(fname, []).append(t)
+    for fname, terms in overridden.items():
+        first = STAGE_ORDER[owner[fname].stage]
+        for o in terms:
+            for t in active:
+                if t is o or fname not in t.cls.reads:
+                    continue
+                if first < STAGE_ORDER[t.stage] <= STAGE_ORDER[o.stage]:
+                    raise PlanError(
+                        f"term '{t.name}' (stage {t.stage}) reads field '{fname}' between its "
+                        f"owner '{owner[fname].name}' and the override by '{o.name}' (stage "
+                        f"{o.stage}); it would see a half-updated field - move it after "
+                        f"stage {o.stage}")
     producers: dict[str, list[ActiveTerm]] = {}
     for t in active:
         for fname in (*t.cls.writes, *t.cls.accumulates):

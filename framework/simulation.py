@@ -10,10 +10,13 @@ import numpy as np
 
 from . import jit
 from .codegen import compile_pass
-from .errors import ConfigError, InputError, RunError
+from .errors import ConfigError, InputError, PluginError, RunError
 from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
 from .scheduler import build_plan
 from .terms import PlanContext
+
+#: material phases, in the order of the ``phase`` field's codes
+PHASES = ("fluid", "solid", "wall")
 
 
 class Simulation:
@@ -45,22 +48,32 @@ class Simulation:
         self.bodies = self.geometry.bodies
         self.body_names = [b.name for b in self.bodies]
         self.material_names = [b.material for b in self.bodies]
+        self.phase_names = [getattr(self._material(m), "phase", "solid")
+                            for m in self.material_names]
+        for m, ph in zip(self.material_names, self.phase_names):
+            if ph not in PHASES:
+                raise PluginError(f"material '{m}': phase {ph!r} is not one of {', '.join(PHASES)}")
         self._fill_particles()
 
         self.plan = build_plan(config.enabled_terms(), registry)
-        ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names)
+        ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names,
+                          terms=config.enabled_terms())
         self.passes = []
         for p in self.plan.passes:
-            masks = [self._mask(t, p.kind) for t in p.terms]
-            flags = [m is not None for m in masks]
+            sel = [self._mask(t, p.kind) for t in p.terms]
+            masks = [m for m, _ in sel]
+            rows = [r for _, r in sel]
             consts = [t.cls.constants(t.params, ctx) for t in p.terms]
             if not compile:
                 continue
-            compiled = compile_pass(p, self.plan, self.kernel, flags, [list(c) for c in consts])
+            compiled = compile_pass(p, self.plan, self.kernel, [m is not None for m in masks],
+                                    [list(c) for c in consts], [r is not None for r in rows])
             flat = np.array([float(v) for c in consts for v in c.values()] or [0.0])
             dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
-            mask_t = tuple(m if m is not None else dummy for m in masks)
-            self.passes.append((compiled, flat, mask_t))
+            args = (tuple(m if m is not None else dummy for m in masks),)
+            if p.kind == "pair":
+                args += (tuple(r if r is not None else dummy[0] for r in rows),)
+            self.passes.append((compiled, flat, args))
 
         produced = {f for t in self.plan.terms for f in (*t.cls.writes, *t.cls.accumulates)}
         self.accumulators = [n for n, s in registry.fields.specs.items()
@@ -73,6 +86,8 @@ class Simulation:
         from .neighbours import NeighbourList
 
         self.nl = NeighbourList(self.kernel.support * self.h, config.neighbours.skin * self.h)
+        self.gauge_names = list(self.geometry.gauges)
+        self.gauge_x = np.array([self.geometry.gauges[k] for k in self.gauge_names], dtype=float)
         self.probe_names = list(self.geometry.probes)
         self.probe_pids = np.array([self._probe_pid(r) for r in self.geometry.probes.values()],
                                    dtype=np.int64)
@@ -81,7 +96,7 @@ class Simulation:
         self.t = 0.0
         self.step_count = 0
         self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
-        for compiled, _, _ in self.passes:
+        for compiled, *_ in self.passes:
             self.timings[f"pass:{compiled.pass_.stage}"] = 0.0
 
     # ------------------------------------------------------------------ set-up
@@ -113,6 +128,8 @@ class Simulation:
             body = geo.bodies[names.index(pc.body)]
             k = int(np.argmin(np.sum((body.x - np.asarray(pc.near)) ** 2, axis=1)))
             geo.probes[name] = ProbeRef(pc.body, k)
+        for name, gc in cfg.gauges.items():
+            geo.gauges[name] = float(gc.x)
         return geo
 
     def _fill_particles(self) -> None:
@@ -132,9 +149,16 @@ class Simulation:
             A["v"][sl] = b.v
             A["v"][sl][b.fixed] = 0.0
             A["rho"][sl] = b.rho if b.rho is not None else props["rho0"]
+            surface = self.geometry.hydrostatic.get(b.name)
+            gravity = self.config.enabled_terms().get("gravity")
+            if b.rho is None and surface is not None and gravity is not None and gravity.enabled:
+                gabs = math.hypot(gravity.gx, gravity.gy)  # hydrostatic start (Eq 8 inverted)
+                A["rho"][sl] = props["rho0"] * (
+                    1.0 + gabs * (surface - b.x[:, 1]) / props["c0"] ** 2)
             vol = self.dx ** 2 if b.volume is None else b.volume
             A["m"][sl] = A["rho"][sl] * vol
             A["group"][sl] = g
+            A["phase"][sl] = PHASES.index(self.phase_names[g])
             A["mat"][sl] = list(self.config.materials).index(b.material)
             A["fixed"][sl] = b.fixed
             k += b.n
@@ -145,30 +169,52 @@ class Simulation:
     def _update_fixed_rows(self) -> None:
         rows = np.flatnonzero(self.store.arrays["fixed"])
         self.fixed_rows = rows if rows.size else None
+        rows = np.flatnonzero(self.store.arrays["phase"] == PHASES.index("wall"))
+        self.wall_rows = rows if rows.size else None
 
-    def _expand(self, name: str, where: str) -> list[int]:
+    def _material(self, name: str):
+        """The material class of the material called ``name`` (under ``materials:``)."""
+        return self.registry.materials[self.config.materials[name].type].obj
+
+    def _expand(self, name: str, where: str, strict: bool = True) -> list[int]:
+        """Body indices of a body, material or phase name (a phase may match no body)."""
         groups = [g for g, (b, m) in enumerate(zip(self.body_names, self.material_names))
                   if name in (b, m)]
         if not groups:
-            raise ConfigError(f"{where}: unknown body or material '{name}'; bodies: "
+            groups = [g for g, ph in enumerate(self.phase_names) if ph == name]
+        if not groups and (strict or name not in PHASES):
+            raise ConfigError(f"{where}: unknown body, material or phase '{name}'; bodies: "
                               f"{', '.join(self.body_names)}; materials: "
-                              f"{', '.join(self.config.materials)}")
+                              f"{', '.join(self.config.materials)}; phases: {', '.join(PHASES)}")
         return groups
 
+    def _rows(self, names, where: str, strict: bool):
+        if not names:
+            return None
+        m = np.zeros(len(self.bodies), dtype=np.uint8)
+        for name in names:
+            m[self._expand(name, where, strict)] = 1
+        return None if m.all() else m  # all particles: no mask, no branch in the loop
+
     def _mask(self, t, kind: str):
+        """(pair mask, row mask) of a pair term, (row mask, None) of a particle term; None =
+        everything. The term's defaults (phases) apply where the config gives none."""
         key = f"terms.{t.config_key}"
         G = len(self.bodies)
         if kind == "pair":
-            if t.params.on is not None and t.name == t.config_key:
-                raise ConfigError(f"{key}.on: '{t.name}' is a pair term; use `between`")
-            if t.params.between is None:
-                return None
+            own = t.name == t.config_key
+            rows = self._rows(t.params.on if own and t.params.on is not None else t.cls.default_on,
+                              f"{key}.on", strict=own and t.params.on is not None)
+            between = t.params.between if t.params.between is not None else t.cls.default_between
+            if not between:
+                return None, rows
+            strict = t.params.between is not None
             m = np.zeros((G, G), dtype=np.uint8)
-            for a, b in t.params.between:
-                for ga in self._expand(a, f"{key}.between"):
-                    for gb in self._expand(b, f"{key}.between"):
+            for a, b in between:
+                for ga in self._expand(a, f"{key}.between", strict):
+                    for gb in self._expand(b, f"{key}.between", strict):
                         m[ga, gb] = m[gb, ga] = 1
-            return m
+            return (None if m.all() else m), rows
         if t.params.between is not None and t.name == t.config_key:
             raise ConfigError(f"{key}.between: '{t.name}' is a particle term; use `on`")
         if t.params.gradient != "default" and t.name == t.config_key:
@@ -178,11 +224,8 @@ class Simulation:
         if sel is None and t.params.between is not None:  # companion of a pair term
             sel = sorted({n for pair in t.params.between for n in pair})
         if sel is None:
-            return None
-        m = np.zeros(G, dtype=np.uint8)
-        for name in sel:
-            m[self._expand(name, f"{key}.on")] = 1
-        return m
+            return self._rows(t.cls.default_on, f"{key}.on", strict=False), None
+        return self._rows(sel, f"{key}.on", strict=True), None
 
     def _probe_pid(self, ref: ProbeRef) -> int:
         if ref.body not in self.body_offset:
@@ -207,20 +250,25 @@ class Simulation:
             self.nl.build(A["x"])
         t1 = _time.perf_counter()
         self.timings["neighbours"] += t1 - t0
-        f = self.store.f
-        r2max = (self.kernel.support * self.h) ** 2
         for compiled, consts, masks in self.passes:
             t0 = _time.perf_counter()
-            if compiled.pass_.kind == "pair":
-                compiled.func(self.nl.start, self.nl.nbr, self.h, r2max, f, consts, masks)
-            else:
-                compiled.func(f, consts, masks)
+            self._run_pass(compiled, consts, masks)
             self.timings[f"pass:{compiled.pass_.stage}"] += _time.perf_counter() - t0
         if self.fixed_rows is not None:
             for name in self.accumulators:
                 if self.registry.fields[name].rate_of == "v" or name == "v_extra":
                     A[name][self.fixed_rows] = 0.0
+        if self.wall_rows is not None:  # rigid walls: no rate at all (rho = rho0, tau = 0)
+            for name in self.accumulators:
+                A[name][self.wall_rows] = 0.0
         self.rates_current = True
+
+    def _run_pass(self, compiled, consts, masks) -> None:
+        if compiled.pass_.kind == "pair":
+            r2max = (self.kernel.support * self.h) ** 2
+            compiled.func(self.nl.start, self.nl.nbr, self.h, r2max, self.store.f, consts, *masks)
+        else:
+            compiled.func(self.store.f, consts, *masks)
 
     def drift_velocity(self):
         """The velocity particles move with: v, plus ``v_extra`` when a term produces it."""
@@ -230,14 +278,18 @@ class Simulation:
         return A["v"]
 
     def refresh_state(self) -> None:
-        """Re-run the ``state`` stage (EOS, ...) on the current state without touching the rates.
+        """Re-run the ``state`` and ``boundary`` stages (EOS, wall pressure, ...) on the current
+        state without touching the rates.
 
         The integrator evaluates rates on a predicted state; before a frame is written the
         derived per-particle fields are made consistent with the state actually stored.
         """
+        x = self.store.arrays["x"]
         for compiled, consts, masks in self.passes:
-            if compiled.pass_.stage == "state":
-                compiled.func(self.store.f, consts, masks)
+            if compiled.pass_.stage in ("state", "boundary"):
+                if compiled.pass_.kind == "pair" and self.nl.needs_rebuild(x):
+                    self.nl.build(x)
+                self._run_pass(compiled, consts, masks)
 
     def prepare_step(self) -> None:
         """At a step boundary: rebuild (and sort) the neighbour list when particles moved."""
@@ -285,6 +337,29 @@ class Simulation:
     def probe_positions(self) -> np.ndarray:
         rows = self.store.index_of[self.probe_pids]
         return self.store.arrays["x"][rows].copy()
+
+    def gauge_levels(self) -> np.ndarray:
+        """Water level [m] at each gauge: the top of the connected fluid column.
+
+        Fluid particles with |x - x_g| <= dx are sorted by height; starting from the lowest, the
+        column continues while consecutive particles are less than 2 dx apart (splashes and
+        droplets above a gap do not count). Level = top particle's y + dx/2 (the particle's
+        half spacing). NaN where no fluid is at the gauge.
+        """
+        out = np.full(len(self.gauge_names), np.nan)
+        if not len(out):
+            return out
+        A = self.store.arrays
+        fluid = A["phase"] == PHASES.index("fluid")
+        xs = A["x"][fluid]
+        for k, xg in enumerate(self.gauge_x):
+            y = np.sort(xs[np.abs(xs[:, 0] - xg) <= self.dx, 1])
+            if y.size == 0:
+                continue
+            gaps = np.flatnonzero(np.diff(y) > 2.0 * self.dx)
+            top = y[gaps[0]] if gaps.size else y[-1]
+            out[k] = top + 0.5 * self.dx
+        return out
 
     def total_momentum(self) -> np.ndarray:
         A = self.store.arrays

@@ -13,7 +13,8 @@ Pair terms (stages ``correction`` and ``interaction``) supply::
         # ``gradient`` is "corrected"); f: namedtuple of all field arrays; c: the term's constants.
         return (contribution_0, contribution_1, ...)
 
-The returned floats are, in order, the components of ``writes`` then ``accumulates``. Sums over
+The returned floats are, in order, the components of ``writes``, ``overrides``, then
+``accumulates``. Sums over
 neighbours j go to row i only (gather form: race-free and deterministic). A pair term that
 ``writes`` a field may post-process its sums with ``finish(i, sums, f, c) -> tuple``.
 
@@ -34,12 +35,20 @@ from .fields import FieldSpec
 STAGES: tuple[tuple[str, str], ...] = (
     ("correction", "pair"),      # kernel corrections (KGC matrix) from positions only
     ("state", "particle"),       # equations of state, stress-derived per-particle quantities
+    ("boundary", "pair"),        # boundary (wall) values from the state, gradients others read
     ("interaction", "pair"),     # every pairwise sum: continuity, momentum, gradients, repulsion
     ("constitutive", "particle"),  # rates from gradients (Jaumann stress rate)
     ("external", "particle"),    # body forces (gravity), per-particle sources
 )
 STAGE_KIND = dict(STAGES)
 STAGE_ORDER = {name: k for k, (name, _) in enumerate(STAGES)}
+
+
+#: Default particle selection of the bulk physics terms: everything that moves (walls have no
+#: rates), and every pair except solid-wall (a wall's pressure is the fluid's, so a solid
+#: touching a wall meets it only through the repulsion, which a config enables explicitly).
+MOVING = ("fluid", "solid")
+BULK_PAIRS = (("fluid", "fluid"), ("fluid", "solid"), ("fluid", "wall"), ("solid", "solid"))
 
 
 class TermParams(BaseModel):
@@ -54,12 +63,13 @@ class TermParams(BaseModel):
     enabled: bool = Field(True, description="include this term in the plan")
     between: list[tuple[str, str]] | None = Field(
         None,
-        description="pair terms only: act only between these (body or material) name pairs, "
-        "in both orders; null = between all particles",
+        description="pair terms only: act only between these (body, material or phase) name "
+        "pairs, in both orders; null = the term's default (usually between all particles)",
     )
     on: list[str] | None = Field(
         None,
-        description="particle terms only: act only on these bodies or materials; null = all",
+        description="act only on (write or add to) the particles of these bodies, materials or "
+        "phases (fluid, solid, wall); null = the term's default (usually all)",
     )
     gradient: Literal["default", "plain", "corrected", "symmetric"] = Field(
         "default",
@@ -79,6 +89,13 @@ class Term:
     reads: ClassVar[tuple[str, ...]] = ()
     writes: ClassVar[tuple[str, ...]] = ()
     accumulates: ClassVar[tuple[str, ...]] = ()
+    #: Derived fields this term rewrites on its own particles (``on``) after their owner, in a
+    #: later stage (a boundary condition: the wall term sets ``p`` on wall particles).
+    overrides: ClassVar[tuple[str, ...]] = ()
+    #: Default ``on`` / ``between`` when the config gives none: names of phases (fluid, solid,
+    #: wall), bodies or materials. Empty = all particles / all pairs.
+    default_on: ClassVar[tuple[str, ...]] = ()
+    default_between: ClassVar[tuple[tuple[str, str], ...]] = ()
     requires: ClassVar[tuple[str, ...]] = ()
     provides: ClassVar[tuple[str, ...]] = ()
     #: New fields this term introduces into the catalogue.
@@ -138,9 +155,12 @@ class ParticleTerm(Term):
 class PlanContext:
     """What a term may consult when packing constants: resolution, kernel, materials, bodies."""
 
-    def __init__(self, dx: float, h: float, kernel, materials: dict, body_names: list[str]):
+    def __init__(self, dx: float, h: float, kernel, materials: dict, body_names: list[str],
+                 terms: dict | None = None):
         self.dx = dx
         self.h = h
         self.kernel = kernel
         self.materials = materials
         self.body_names = body_names
+        #: the enabled terms' params by name (a term may follow another's, e.g. gravity's g)
+        self.terms = dict(terms or {})

@@ -21,7 +21,7 @@ from pydantic import Field
 
 from hydrosph.fields import SYM2, FieldSpec
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, ParticleTerm, PlanContext, TermParams
+from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, ParticleTerm, PlanContext, TermParams
 
 
 class ArtificialStressParams(TermParams):
@@ -77,6 +77,8 @@ class ArtificialStressTensor(ParticleTerm):
 class ArtificialStress(PairTerm):
     """Artificial stress force (Eq 19)."""
 
+    default_on = MOVING
+    default_between = BULK_PAIRS
     name = "artificial_stress"
     stage = "interaction"
     #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case

@@ -12,7 +12,7 @@ import numba
 from pydantic import Field
 
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, TermParams
+from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, TermParams
 
 
 class ContinuityParams(TermParams):
@@ -33,6 +33,8 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class Continuity(PairTerm):
     """Density rate from the velocity divergence (Eq 11; Eq 31 across materials)."""
 
+    default_on = MOVING
+    default_between = BULK_PAIRS
     name = "continuity"
     stage = "interaction"
     equations = "Eq 11, 31"

@@ -19,7 +19,7 @@ from pydantic import Field
 
 from hydrosph.fields import TENSOR2, FieldSpec
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, TermParams
+from hydrosph.terms import BULK_PAIRS, PairTerm, TermParams
 
 
 class KGCParams(TermParams):
@@ -48,6 +48,7 @@ def _finish(i, s, f, c):
 class KernelGradientCorrection(PairTerm):
     """Kernel gradient correction matrix L (Eq 15-16)."""
 
+    default_between = BULK_PAIRS
     name = "kgc"
     stage = "correction"
     equations = "Eq 15-16"

@@ -3,6 +3,11 @@
 elastic_solid: rho0, K (or c0) and G; c0 = sqrt(K / rho0) (Eq 8). Deviatoric stress follows
 Hooke's law with the Jaumann rate (term ``jaumann``, Eq 5-7), using the field ``G``.
 fluid: rho0, zeta (or c0) and the dynamic viscosity mu; c0 = sqrt(zeta / rho0) (Eq 8); G = 0.
+wall: rigid, fixed particles of a tank or obstacle (CD-SBT); rho0 and c0 of the fluid they hold
+(the wall pressure comes from the fluid, term ``wall_pressure``); they have no rates at all.
+
+Each material declares its ``phase`` (fluid, solid or wall): terms and configs can select
+particles by phase (``between: [[fluid, solid]]``).
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ class ElasticSolid:
     """Linear elastic solid (Eq 5-8)."""
 
     type = "elastic_solid"
+    phase = "solid"
     Params = ElasticSolidParams
     fields = (FieldSpec("G", "Pa", "shear modulus of the material", role="state"),)
 
@@ -73,6 +79,7 @@ class Fluid:
     """Weakly-compressible Newtonian fluid, e.g. water (Eq 4, 8)."""
 
     type = "fluid"
+    phase = "fluid"
     Params = FluidParams
     fields = (FieldSpec("mu", "Pa s", "dynamic viscosity of the material", role="state"),)
 
@@ -81,7 +88,29 @@ class Fluid:
         return {"rho0": params.density, "c0": params.c0, "G": 0.0, "mu": params.viscosity}
 
 
+class WallParams(_WeaklyCompressible):
+    _modulus = "compressibility_modulus"
+
+    type: Literal["wall"] = "wall"
+    compressibility_modulus: float | None = Field(
+        None, gt=0, le=1e13, description="zeta of the fluid held [Pa]; c0 = sqrt(zeta/rho0) "
+        "converts the wall pressure to a density and sets the repulsion's c")
+
+
+class Wall:
+    """Rigid wall particles (CD-SBT): fixed, pressure from the neighbouring fluid."""
+
+    type = "wall"
+    phase = "wall"
+    Params = WallParams
+
+    @staticmethod
+    def properties(params: WallParams) -> dict[str, float]:
+        return {"rho0": params.density, "c0": params.c0, "G": 0.0}
+
+
 @hookimpl
 def hydrosph_register_materials(registry):
     registry.add_material(ElasticSolid)
     registry.add_material(Fluid)
+    registry.add_material(Wall)

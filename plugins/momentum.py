@@ -9,7 +9,7 @@ Artificial viscosity and artificial stress (the extra terms of Eq 17) are separa
 import numba
 
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, TermParams
+from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, TermParams
 
 
 @numba.njit(inline="always")
@@ -28,6 +28,8 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class Momentum(PairTerm):
     """Acceleration from the pressure and deviatoric stress (Eq 12, 3)."""
 
+    default_on = MOVING
+    default_between = BULK_PAIRS
     name = "momentum"
     stage = "interaction"
     #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case

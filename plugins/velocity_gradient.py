@@ -10,7 +10,7 @@ import numba
 
 from hydrosph.fields import TENSOR2, FieldSpec
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, TermParams
+from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, TermParams
 
 
 @numba.njit(inline="always")
@@ -25,6 +25,8 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class VelocityGradient(PairTerm):
     """Velocity gradient tensor (input of Eq 5-7)."""
 
+    default_on = MOVING
+    default_between = BULK_PAIRS
     name = "velocity_gradient"
     stage = "interaction"
     equations = "Eq 6-7, 14"

@@ -11,7 +11,7 @@ import numba
 from pydantic import Field
 
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.terms import PairTerm, TermParams
+from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, TermParams
 
 
 class XSPHParams(TermParams):
@@ -28,6 +28,8 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class XSPH(PairTerm):
     """XSPH drift-velocity correction (Monaghan 1989)."""
 
+    default_on = MOVING
+    default_between = BULK_PAIRS
     name = "xsph"
     stage = "interaction"
     equations = "Monaghan 1989"

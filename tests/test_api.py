@@ -44,7 +44,7 @@ def test_bad_bodies_are_input_errors():
         hydrosph.run(cfg, bodies=[hydrosph.Body("b", "steel", block())])
     with pytest.raises(hydrosph.ConfigError, match="case: required"):
         hydrosph.run(cfg)
-    with pytest.raises(hydrosph.ConfigError, match="between: unknown body or material 'x'"):
+    with pytest.raises(hydrosph.ConfigError, match="between: unknown body, material or phase 'x'"):
         c2 = hydrosph.load_config(base_config({**TERMS, "continuity": {"between": [["x", "b"]]}}))
         hydrosph.run(c2, bodies=[hydrosph.Body("b", "solid", block())])
 

@@ -1,0 +1,39 @@
+# Dam break through an elastic gate (Antoci, Gallati & Sibilla 2007): Liu, Shao & Li (2013)
+# section 3.2, Fig 5-8. Paper values: water 0.1 m x 0.14 m, rho0 = 1000, zeta = 2e6 Pa; rubber
+# gate 0.079 m x 0.005 m clamped at its top, rho0 = 1100, K = 2e7 Pa, G = 4.27e6 Pa;
+# dt = 2.5e-6 s; e = 0.3, q = 4; run to 0.4 s. Geometry choices: plugins/cases/tanks.py and
+# docs/validation.md. Full resolution dx = 1 mm (gate 5 particles thick, ~16,800 particles).
+# Quick preset: --set dx=0.0025 --set time.t_end=0.2 (~3,200 particles).
+title: "Dam break through an elastic gate (Antoci et al. 2007; Liu, Shao & Li 2013, 3.2)"
+dx: 0.001
+case:
+  type: elastic_gate
+  water_width: 0.1
+  water_height: 0.14
+  gate_height: 0.079
+  gate_thickness: 0.005
+  gauge_x: 0.05
+materials:
+  water: {type: fluid, density: 1000.0, compressibility_modulus: 2.0e+6, viscosity: 1.0e-3}
+  wall: {type: wall, density: 1000.0, compressibility_modulus: 2.0e+6}
+  rubber: {type: elastic_solid, density: 1100.0, bulk_modulus: 2.0e+7, shear_modulus: 4.27e+6}
+time:
+  dt: 2.5e-6
+  t_end: 0.4
+output:
+  every: 0.01
+  probe_every: 5.0e-4
+terms:
+  # the same term set and coefficients as configs/elastic_plate_impact.yaml
+  kgc: {enabled: true}
+  eos: {enabled: true}
+  continuity: {enabled: true}                 # Eq 11, Eq 31 across materials (CD-FSIT)
+  momentum: {enabled: true}                   # fluid and solid see each other's stress
+  viscosity: {enabled: true}
+  velocity_gradient: {enabled: true, on: [solid]}
+  jaumann: {enabled: true, on: [solid]}
+  artificial_viscosity: {enabled: true, alpha: 1.0, beta: 1.0, fluid_alpha: 0.1, fluid_beta: 0.0}
+  artificial_stress: {enabled: true, e: 0.3, q: 4.0, between: [[solid, solid]]}
+  wall_pressure: {enabled: true}
+  repulsion: {enabled: true, between: [[fluid, wall], [fluid, solid], [solid, wall]]}
+  gravity: {enabled: true}

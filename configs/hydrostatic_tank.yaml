@@ -1,0 +1,28 @@
+# Still water in a tank: the simplest check of walls (CD-SBT) and the weakly-compressible fluid.
+# After settling, the pressure at depth d is rho0 g d (tests/integration/test_water.py: within 3 %).
+title: "Hydrostatic tank (water 0.2 m x 0.1 m)"
+dx: 0.005
+case:
+  type: hydrostatic_tank
+  width: 0.2
+  depth: 0.1
+  height: 0.15
+materials:
+  water: {type: fluid, density: 1000.0, compressibility_modulus: 2.0e+6, viscosity: 1.0e-3}
+  wall: {type: wall, density: 1000.0, compressibility_modulus: 2.0e+6}
+time:
+  dt: 2.0e-5
+  t_end: 1.0
+output:
+  every: 0.05
+  probe_every: 0.005
+terms:
+  kgc: {enabled: true}
+  eos: {enabled: true}
+  continuity: {enabled: true}
+  momentum: {enabled: true}
+  viscosity: {enabled: true}
+  artificial_viscosity: {enabled: true, fluid_alpha: 0.1, fluid_beta: 0.0}
+  wall_pressure: {enabled: true}
+  repulsion: {enabled: true, between: [[fluid, wall]]}
+  gravity: {enabled: true}

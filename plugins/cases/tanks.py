@@ -1,0 +1,242 @@
+"""Water cases: hydrostatic tank, dam break, dam break through an elastic gate (Antoci et al.
+2007; paper section 3.2) and dam break onto an elastic plate (Idelsohn et al. 2008; section 3.3).
+
+Geometry conventions (every case):
+
+* The tank floor is y = 0, its left wall x = 0. Fluid and solid particles sit on a square
+  lattice of spacing dx, cell-centred in their rectangle (the first row at dx/2 from a wall),
+  so a block of width w has round(w/dx) columns.
+* A wall is ``layers`` rows of fixed particles of the ``wall`` material outside the wall line,
+  the first at dx/2 (default 3 layers: the cubic-spline support is 2h = 2.6 dx). Their pressure
+  comes from the fluid (term ``wall_pressure``); the soft repulsion of Eq 27-30 acts between
+  fluid and walls within dd = dx, i.e. only once a fluid particle comes closer than its initial
+  distance to the first layer.
+* Water starts at rest in hydrostatic balance (density from Eq 8 with p = rho0 g depth) when
+  gravity is enabled, so releasing it excites no pressure wave from the start-up.
+* Clamps are extra rows of solid particles (``fixed``) inside the support: the gate's above its
+  free length, the plate's below the floor; they carry the solid's stress but never move.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from hydrosph.particles import Body, CaseGeometry, ProbeRef
+from hydrosph.pluginmanager import hookimpl
+
+
+def block(x0: float, x1: float, y0: float, y1: float, dx: float) -> np.ndarray:
+    """Cell-centred lattice filling [x0, x1] x [y0, y1]: round(width/dx) x round(height/dx)."""
+    nx = max(1, int(round((x1 - x0) / dx)))
+    ny = max(1, int(round((y1 - y0) / dx)))
+    X, Y = np.meshgrid(x0 + (np.arange(nx) + 0.5) * dx, y0 + (np.arange(ny) + 0.5) * dx,
+                       indexing="xy")
+    return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def tank_walls(width: float, height: float, dx: float, layers: int, right: bool = True,
+               floor_to: float | None = None) -> np.ndarray:
+    """Wall particles of an open tank: floor under [-L, floor_to + L(right)], left wall and
+    (optionally) right wall up to ``height``; L = layers * dx."""
+    t = layers * dx
+    floor_end = width if floor_to is None else floor_to
+    parts = [block(-t, floor_end + (t if right else 0.0), -t, 0.0, dx),
+             block(-t, 0.0, 0.0, height, dx)]
+    if right:
+        parts.append(block(floor_end, floor_end + t, 0.0, height, dx))
+    return np.concatenate(parts)
+
+
+class _TankBase(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    fluid: str = Field("water", description="material of the fluid (under `materials:`)")
+    wall: str = Field("wall", description="material of the tank walls")
+    wall_layers: int = Field(3, ge=1, le=10, description="rows of wall particles [1] "
+                             "(>= support/dx: 3 for the cubic spline with h = 1.3 dx)")
+
+
+def _water_wall_bodies(p, water: np.ndarray, walls: np.ndarray) -> list[Body]:
+    """The fluid body ``water`` (at rest, rho = rho0) and the fixed body ``walls``."""
+    return [Body("water", p.fluid, water),
+            Body("walls", p.wall, walls, fixed=np.ones(len(walls), dtype=bool))]
+
+
+class HydrostaticTankParams(_TankBase):
+    type: Literal["hydrostatic_tank"] = "hydrostatic_tank"
+    width: float = Field(0.2, gt=0, le=100, description="tank (and water) width [m]")
+    depth: float = Field(0.1, gt=0, le=100, description="water depth [m]")
+    height: float = Field(0.15, gt=0, le=100, description="wall height [m]")
+
+
+class HydrostaticTank:
+    """Still water in a closed-bottom tank; the simplest wall test (gauge ``centre``)."""
+
+    type = "hydrostatic_tank"
+    Params = HydrostaticTankParams
+
+    @staticmethod
+    def build(p: HydrostaticTankParams, dx: float) -> CaseGeometry:
+        water = block(0.0, p.width, 0.0, p.depth, dx)
+        walls = tank_walls(p.width, p.height, dx, p.wall_layers)
+        bodies = _water_wall_bodies(p, water, walls)
+        return CaseGeometry(bodies=bodies, gauges={"centre": 0.5 * p.width},
+                            hydrostatic={"water": p.depth})
+
+
+class DamBreakParams(_TankBase):
+    type: Literal["dam_break"] = "dam_break"
+    water_width: float = Field(0.146, gt=0, le=100, description="water column width [m]")
+    water_height: float = Field(0.292, gt=0, le=100, description="water column height [m]")
+    tank_width: float = Field(0.584, gt=0, le=100, description="tank width [m]")
+    tank_height: float = Field(0.32, gt=0, le=100, description="wall height [m]")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.water_width > self.tank_width:
+            raise ValueError("water_width must not exceed tank_width")
+        return self
+
+
+class DamBreak:
+    """Water column collapsing in a tank (gauges at the left wall and mid-tank)."""
+
+    type = "dam_break"
+    Params = DamBreakParams
+
+    @staticmethod
+    def build(p: DamBreakParams, dx: float) -> CaseGeometry:
+        water = block(0.0, p.water_width, 0.0, p.water_height, dx)
+        walls = tank_walls(p.tank_width, p.tank_height, dx, p.wall_layers)
+        return CaseGeometry(bodies=_water_wall_bodies(p, water, walls),
+                            gauges={"left": dx, "middle": 0.5 * p.tank_width},
+                            hydrostatic={"water": p.water_height})
+
+
+class ElasticGateParams(_TankBase):
+    type: Literal["elastic_gate"] = "elastic_gate"
+    solid: str = Field("rubber", description="material of the gate")
+    water_width: float = Field(0.1, gt=0, le=10, description="water width [m] (paper: 0.1)")
+    water_height: float = Field(0.14, gt=0, le=10, description="water height [m] (paper: 0.14)")
+    gate_height: float = Field(0.079, gt=0, le=10,
+                               description="free length of the gate [m] (paper: 0.079)")
+    gate_thickness: float = Field(0.005, gt=0, le=1,
+                                  description="gate thickness [m] (paper: 0.005)")
+    clamp_rows: int = Field(3, ge=1, le=20,
+                            description="rows of clamped gate particles above the free length [1]")
+    tank_height: float = Field(0.16, gt=0, le=10, description="height of the walls [m]")
+    outlet_length: float = Field(0.4, ge=0, le=10,
+                                 description="length of floor downstream of the gate [m]")
+    gauge_x: float = Field(0.05, ge=0, le=10, description="x of the water-level gauge [m]")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.gate_height >= self.water_height:
+            raise ValueError("gate_height must be below water_height (the wall above holds it)")
+        if self.tank_height <= self.water_height:
+            raise ValueError("tank_height must exceed water_height")
+        return self
+
+
+class ElasticGate:
+    """Dam break through an elastic gate clamped at its top (Antoci et al. 2007).
+
+    Water fills [0, 0.1] x [0, 0.14] against the left wall; the gate fills
+    [0.1, 0.1 + thickness] x [0, 0.079] (free lower end on the floor line, no gap), with
+    ``clamp_rows`` fixed rows above it; a rigid wall of the same thickness (at least
+    ``wall_layers`` rows) continues from the clamp up to ``tank_height`` and holds the water above
+    the gate. The floor runs from the left wall to ``outlet_length`` past the gate, where it ends
+    (the water falls off). Probe ``gate_tip``: the gate particle nearest the middle of its free
+    end; gauge ``tank``: the water level at ``gauge_x``.
+    """
+
+    type = "elastic_gate"
+    Params = ElasticGateParams
+
+    @staticmethod
+    def build(p: ElasticGateParams, dx: float) -> CaseGeometry:
+        x_gate = p.water_width
+        water = block(0.0, x_gate, 0.0, p.water_height, dx)
+        nthick = max(1, int(round(p.gate_thickness / dx)))
+        thick = nthick * dx
+        nfree = max(1, int(round(p.gate_height / dx)))
+        free_top = nfree * dx
+        gate = block(x_gate, x_gate + thick, 0.0, free_top + p.clamp_rows * dx, dx)
+        fixed = gate[:, 1] > free_top
+        top = free_top + p.clamp_rows * dx
+        wall_thick = max(thick, p.wall_layers * dx)
+        walls = np.concatenate([
+            tank_walls(x_gate, p.tank_height, dx, p.wall_layers, right=False,
+                       floor_to=x_gate + thick + p.outlet_length),
+            block(x_gate, x_gate + wall_thick, top, p.tank_height, dx),
+        ])
+        bodies = _water_wall_bodies(p, water, walls)
+        bodies.append(Body("gate", p.solid, gate, fixed=fixed))
+        tip = np.flatnonzero(~fixed)
+        bottom = tip[np.abs(gate[tip, 1] - gate[tip, 1].min()) < 0.5 * dx]
+        k = int(bottom[np.argmin(np.abs(gate[bottom, 0] - (x_gate + 0.5 * thick)))])
+        return CaseGeometry(bodies=bodies, probes={"gate_tip": ProbeRef("gate", k)},
+                            gauges={"tank": p.gauge_x}, hydrostatic={"water": p.water_height})
+
+
+class ElasticPlateParams(_TankBase):
+    type: Literal["elastic_plate"] = "elastic_plate"
+    solid: str = Field("plate", description="material of the plate")
+    water_width: float = Field(0.146, gt=0, le=10, description="water column width [m]")
+    water_height: float = Field(0.292, gt=0, le=10, description="water column height [m]")
+    tank_width: float = Field(0.584, gt=0, le=10, description="tank width [m]")
+    tank_height: float = Field(0.32, gt=0, le=10, description="wall height [m]")
+    plate_height: float = Field(0.08, gt=0, le=10, description="plate height [m]")
+    plate_thickness: float = Field(0.012, gt=0, le=1, description="plate thickness [m]")
+    plate_centre: float = Field(0.292, gt=0, le=10,
+                                description="x of the plate's centre line [m] (mid-tank)")
+    gauge_x: float = Field(0.1, ge=0, le=10, description="x of the water-level gauge [m]")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        half = 0.5 * self.plate_thickness
+        if not self.water_width < self.plate_centre - half < self.plate_centre + half < self.tank_width:
+            raise ValueError("the plate must stand between the water column and the right wall")
+        return self
+
+
+class ElasticPlate:
+    """Dam break onto an elastic plate clamped at its base (Idelsohn et al. 2008, section 7.2).
+
+    Tank [0, 0.584] x [0, 0.32]; water [0, 0.146] x [0, 0.292]; plate 0.012 x 0.08 standing on
+    the floor, centred at x = 0.292 (its left face at 0.286 m, as in the public script named in
+    shared/reference/SOURCES.md); it continues ``wall_layers`` rows into the floor as its fixed
+    clamp (the floor's wall particles there are left out). Probe ``plate_tip``: the plate particle
+    nearest the middle of its top; gauge ``column``: the water level at ``gauge_x``.
+    """
+
+    type = "elastic_plate"
+    Params = ElasticPlateParams
+
+    @staticmethod
+    def build(p: ElasticPlateParams, dx: float) -> CaseGeometry:
+        water = block(0.0, p.water_width, 0.0, p.water_height, dx)
+        nthick = max(1, int(round(p.plate_thickness / dx)))
+        x0 = p.plate_centre - 0.5 * nthick * dx
+        x1 = x0 + nthick * dx
+        clamp = p.wall_layers * dx
+        plate = block(x0, x1, -clamp, p.plate_height, dx)
+        fixed = plate[:, 1] < 0.0
+        walls = tank_walls(p.tank_width, p.tank_height, dx, p.wall_layers)
+        inside = (walls[:, 0] > x0) & (walls[:, 0] < x1) & (walls[:, 1] < 0.0)
+        walls = walls[~inside]
+        bodies = _water_wall_bodies(p, water, walls)
+        bodies.append(Body("plate", p.solid, plate, fixed=fixed))
+        top = np.flatnonzero(np.abs(plate[:, 1] - plate[:, 1].max()) < 0.5 * dx)
+        k = int(top[np.argmin(np.abs(plate[top, 0] - p.plate_centre))])
+        return CaseGeometry(bodies=bodies, probes={"plate_tip": ProbeRef("plate", k)},
+                            gauges={"column": p.gauge_x}, hydrostatic={"water": p.water_height})
+
+
+@hookimpl
+def hydrosph_register_cases(registry):
+    for case in (HydrostaticTank, DamBreak, ElasticGate, ElasticPlate):
+        registry.add_case(case)
