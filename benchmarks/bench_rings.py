@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Rubber-rings throughput at paper resolution (dx = 0.5 mm, 17,584 particles).
+"""Throughput of a case: the rubber rings at paper resolution (dx = 0.5 mm, 17,584 particles) by
+default, any config with ``--config`` (e.g. configs/elastic_gate.yaml: 16,800 particles).
 
-Runs the rings case of configs/rubber_rings.yaml for a fixed number of steps (no output) and
+Runs the case for a fixed number of steps (no output) and
 prints particle-steps per second, the time per stage of a step, the neighbour-list rebuilds and
 the peak memory. Compile time (or the cache load) is excluded and reported on its own.
 
@@ -9,6 +10,7 @@ the peak memory. Compile time (or the cache load) is excluded and reported on it
     python benchmarks/bench_rings.py --handfused        # + composed vs hand-fused interaction pass
     python benchmarks/bench_rings.py --compare-pysph    # + PySPH 1.0b2 rings, same machine
     python benchmarks/bench_rings.py --json             # one JSON line
+    python benchmarks/bench_rings.py --config configs/elastic_gate.yaml --steps 500
 
 ``--compare-pysph`` runs benchmarks/pysph_rings.py (which creates its own virtual environment
 with PySPH the first time: a few minutes) right after the hydrosph measurement and prints the
@@ -33,14 +35,15 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 
-def measure(steps: int, dx: float, threads: int | None, repeats: int) -> dict:
+def measure(steps: int, dx: float | None, threads: int | None, repeats: int,
+            config: Path = ROOT / "configs" / "rubber_rings.yaml") -> dict:
     import numba
 
     import hydrosph
     from hydrosph.simulation import Simulation
 
-    over = [f"dx={dx}"] + ([f"threads={threads}"] if threads else [])
-    cfg = hydrosph.load_config(ROOT / "configs" / "rubber_rings.yaml", overrides=over)
+    over = ([f"dx={dx}"] if dx else []) + ([f"threads={threads}"] if threads else [])
+    cfg = hydrosph.load_config(config, overrides=over)
     t0 = time.perf_counter()
     sim = Simulation(cfg)
     sim.evaluate()
@@ -82,7 +85,7 @@ def handfused(sim, reps: int = 50) -> dict:
 
     def generated():
         A["a"].fill(0.0), A["drho"].fill(0.0)
-        compiled.func(sim.nl.start, sim.nl.nbr, sim.h, r2max, f, flat, masks)
+        compiled.func(sim.nl.start, sim.nl.nbr, sim.h, r2max, f, flat, *masks)
 
     def fused():
         A["a"].fill(0.0), A["drho"].fill(0.0)
@@ -122,7 +125,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=2000, help="steps per timed repeat")
     ap.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
-    ap.add_argument("--dx", type=float, default=0.0005, help="particle spacing [m]")
+    ap.add_argument("--config", type=Path, default=ROOT / "configs" / "rubber_rings.yaml",
+                    help="case config (default: the rubber rings)")
+    ap.add_argument("--dx", type=float, default=None, help="particle spacing [m] (default: the config's)")
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default all)")
     ap.add_argument("--handfused", action="store_true", help="compare with a hand-fused loop")
     ap.add_argument("--compare-pysph", action="store_true", help="also run PySPH's rings example")
@@ -130,7 +135,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
 
-    r = measure(args.steps, args.dx, args.threads, args.repeats)
+    r = measure(args.steps, args.dx, args.threads, args.repeats, args.config)
+    r["config"] = str(args.config)
     sim = r.pop("sim")
     if args.handfused:
         r["handfused"] = handfused(sim)
@@ -143,7 +149,7 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(r))
         return 0
-    print(f"hydrosph rings: {r['particles']} particles, {r['steps']} steps x {r['repeats']}, "
+    print(f"hydrosph {Path(r['config']).stem}: {r['particles']} particles, {r['steps']} steps x {r['repeats']}, "
           f"{r['threads']} threads, {r['mean_neighbours']:.1f} neighbours/particle in the list")
     print(f"  particle-steps/s (median): {r['particle_steps_per_s'] / 1e6:.3f} M   "
           f"(runs: {', '.join(f'{x / 1e6:.3f}' for x in r['all_runs'])})")

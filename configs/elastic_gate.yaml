@@ -26,7 +26,7 @@ output:
 terms:
   # the same term set and coefficients as configs/elastic_plate_impact.yaml
   kgc: {enabled: true}
-  eos: {enabled: true}
+  eos: {enabled: true, fluid_min_pressure: 0.0}  # no tension in the water
   continuity: {enabled: true}                 # Eq 11, Eq 31 across materials (CD-FSIT)
   momentum: {enabled: true}                   # fluid and solid see each other's stress
   viscosity: {enabled: true}

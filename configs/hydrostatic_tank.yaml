@@ -18,7 +18,7 @@ output:
   probe_every: 0.005
 terms:
   kgc: {enabled: true}
-  eos: {enabled: true}
+  eos: {enabled: true, fluid_min_pressure: 0.0}  # no tension in the water
   continuity: {enabled: true}
   momentum: {enabled: true}
   viscosity: {enabled: true}

@@ -1,4 +1,4 @@
-"""Command line: ``hydrosph run|validate|plan|plugins|schema``.
+"""Command line: ``hydrosph run|validate|plan|compare|plugins|schema``.
 
 Exit codes: 0 success, 2 invalid input (one clear message, no traceback), 1 a failed run.
 """
@@ -51,6 +51,37 @@ def cmd_plan(args) -> int:
           f"{cfg.time.t_end:g} s" + (f" ({int(round(cfg.time.t_end / dt))} steps)" if dt else ""))
     if sim.probe_names:
         print("probes: " + ", ".join(sim.probe_names))
+    if sim.gauge_names:
+        print("gauges: " + ", ".join(f"{g} (x = {x:g} m)" for g, x in zip(sim.gauge_names, sim.gauge_x)))
+    return EXIT_OK
+
+
+def cmd_compare(args) -> int:
+    from .errors import InputError
+    from .validation import compare, plot
+
+    run = Path(args.run)
+    if not run.exists():
+        raise InputError(f"{run}: no such file (a netCDF output of `hydrosph run`)")
+    for out in (args.plot, args.table):
+        if out and Path(out).exists() and not args.overwrite:
+            raise InputError(f"{out} already exists; choose another path or pass --overwrite")
+    import xarray as xr
+
+    try:
+        ds = xr.open_dataset(run)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
+    with ds:
+        table, _ = compare(ds, args.reference)
+        info = (f"{ds.attrs.get('title', '')}\nrun: {run} (dx = {float(ds.attrs['dx']):g} m, "
+                f"{ds.sizes['particle']} particles, t = {float(ds.probe_time.values[-1]):.3f} s, "
+                f"status {ds.attrs.get('status')}, wall time {float(ds.attrs.get('wall_time_s', 0)):.0f} s)")
+        print(info + "\n\n" + table)
+        if args.table:
+            Path(args.table).write_text(info + "\n\n" + table + "\n")
+        if args.plot:
+            print(f"figure: {plot(ds, args.plot, args.reference)}")
     return EXIT_OK
 
 
@@ -115,6 +146,15 @@ def build_parser() -> argparse.ArgumentParser:
     with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
         func=cmd_validate)
     with_config(sub.add_parser("plan", help="print the execution plan")).set_defaults(func=cmd_plan)
+    c = sub.add_parser("compare", help="compare a run's probes with the reference data "
+                       "(elastic_gate, elastic_plate): peak, time of peak, RMS; plot")
+    c.add_argument("run", help="netCDF output of `hydrosph run`")
+    c.add_argument("--reference", help="folder of the reference CSVs (default: "
+                   "$HYDROSPH_REFERENCE, ../shared/reference, docs/validation/reference)")
+    c.add_argument("--plot", metavar="PNG", help="write a figure like the paper's Fig 7 / Fig 11")
+    c.add_argument("--table", metavar="MD", help="write the table (markdown) to this file")
+    c.add_argument("--overwrite", action="store_true", help="replace existing --plot/--table files")
+    c.set_defaults(func=cmd_compare)
     sub.add_parser("plugins", help="list terms, materials, cases, kernels, integrators").set_defaults(
         func=cmd_plugins)
     sub.add_parser("schema", help="print the config JSON schema").set_defaults(func=cmd_schema)

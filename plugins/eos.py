@@ -1,18 +1,30 @@
 """Linear (artificial-compressibility) equation of state, Eq 8: p = c0^2 (rho - rho0).
 
 c0 comes from the material: sqrt(K / rho0) for solids, sqrt(zeta / rho0) for fluids.
+``fluid_min_pressure`` optionally bounds the pressure of fluid particles from below (0: the
+water takes no tension, so weakly-compressible pressure noise cannot pull on walls or solids).
 """
 
 import numba
+from pydantic import Field
 
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.terms import ParticleTerm, TermParams
 
 
+class EOSParams(TermParams):
+    fluid_min_pressure: float | None = Field(
+        None, ge=-1e9, le=0.0, description="lower bound of the pressure of fluid particles [Pa] "
+        "(0 = no tension in the water); null = unbounded")
+
+
 @numba.njit(inline="always")
 def _particle(i, f, c):
     c0 = f.c0[i]
-    return (c0 * c0 * (f.rho[i] - f.rho0[i]),)  # (Eq 8)
+    p = c0 * c0 * (f.rho[i] - f.rho0[i])  # (Eq 8)
+    if c.bounded != 0.0 and f.phase[i] == 0 and p < c.pmin:
+        p = c.pmin
+    return (p,)
 
 
 class LinearEOS(ParticleTerm):
@@ -21,10 +33,15 @@ class LinearEOS(ParticleTerm):
     name = "eos"
     stage = "state"
     equations = "Eq 8"
-    reads = ("rho", "rho0", "c0")
+    reads = ("rho", "rho0", "c0", "phase")
     writes = ("p",)
-    Params = TermParams
+    Params = EOSParams
     particle = staticmethod(_particle)
+
+    @classmethod
+    def constants(cls, params, ctx):
+        bounded = params.fluid_min_pressure is not None
+        return {"bounded": float(bounded), "pmin": params.fluid_min_pressure if bounded else 0.0}
 
 
 @hookimpl

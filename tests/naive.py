@@ -150,3 +150,34 @@ def xsph(v, m, rho, w, eps):
     rij = 0.5 * (rho[:, None] + rho[None, :])
     vji = v[None, :, :] - v[:, None, :]
     return eps * np.einsum("j,ij,ij,ijk->ik", m, 1.0 / rij, w, vji)
+
+
+def wall_pressure(x, p, rho, w, is_wall, is_fluid, g=(0.0, 0.0), no_tension=True):
+    """Adami et al. (2012) Eq 27 on wall rows; other rows keep p."""
+    xij = x[:, None, :] - x[None, :, :]
+    W = w * (is_wall[:, None] & is_fluid[None, :])
+    num = W @ p + np.einsum("ij,ijk,k,j->i", W, xij, np.asarray(g), rho)
+    den = W.sum(axis=1)
+    pw = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    if no_tension:
+        pw = np.maximum(pw, 0.0)
+    return np.where(is_wall, pw, p), den
+
+
+def strain_rate(v, m, rho, g):
+    """Eq 14 (with Eq 4's 2/3 trace term): xx, xy, yy."""
+    vji = v[None, :, :] - v[:, None, :]
+    V = m / rho
+    G = np.einsum("j,ijk,ijl->ikl", V, vji, g)  # dv_k/dx_l
+    div = G[:, 0, 0] + G[:, 1, 1]
+    return np.column_stack([2 * G[:, 0, 0] - 2 / 3 * div, G[:, 0, 1] + G[:, 1, 0],
+                            2 * G[:, 1, 1] - 2 / 3 * div])
+
+
+def viscosity(eps, mu, rho, m, g):
+    """Eq 13's viscous part, sum_j m_j (mu_i eps_i / rho_i^2 + mu_j eps_j / rho_j^2) . grad W."""
+    s = (mu / rho**2)[:, None] * eps
+    S = s[:, None, :] + s[None, :, :]
+    ax = np.einsum("j,ij,ij->i", m, S[..., 0], g[..., 0]) + np.einsum("j,ij,ij->i", m, S[..., 1], g[..., 1])
+    ay = np.einsum("j,ij,ij->i", m, S[..., 1], g[..., 0]) + np.einsum("j,ij,ij->i", m, S[..., 2], g[..., 1])
+    return np.column_stack([ax, ay])

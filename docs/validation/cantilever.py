@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Bending stiffness of the SPH elastic solid: the elastic plate of paper 3.3 as a cantilever.
+
+    python docs/validation/cantilever.py [--dx 0.002 0.001] [--t-end 1.0] [--kgc 0.7 0.05]
+
+The plate (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e. E = 1e6, nu = 0) is
+clamped at its base (3 fixed rows) and loaded from t = 0 by a uniform lateral body force
+gx = 10 m s-2 (the solid terms of configs/elastic_plate_impact.yaml, no fluid). Euler-Bernoulli:
+static tip deflection q L^4 / (8 E I), q = rho t gx; first period 2 pi / (1.875^2 sqrt(EI/(rho A
+L^4))) = 0.165 s; a suddenly applied load gives an undamped first peak of twice the static value
+at half a period. Printed: the first peak and its time, and the mean tip deflection over
+[0.4 s, t_end] (the static deflection, whatever the damping), each against beam theory.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import hydrosph
+from hydrosph.plugins.cases.tanks import block
+
+L, T, E, RHO, GX = 0.08, 0.012, 1.0e6, 2500.0, 10.0
+
+
+def run(dx: float, t_end: float, min_det: float | None, threads: int | None):
+    plate = block(-T / 2, T / 2, -3 * dx, L, dx)
+    terms = {"kgc": {} if min_det is None else {"min_determinant": min_det}, "eos": {},
+             "continuity": {}, "momentum": {}, "velocity_gradient": {}, "jaumann": {},
+             "artificial_viscosity": {"alpha": 1.0, "beta": 1.0},
+             "artificial_stress": {"e": 0.3, "q": 4.0}, "gravity": {"gx": GX, "gy": 0.0}}
+    cfg = hydrosph.load_config({
+        "dx": dx, "threads": threads,
+        "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
+                                "shear_modulus": 0.5e6}},
+        "time": {"dt": 5e-6, "t_end": t_end}, "output": {"every": t_end, "probe_every": 1e-3},
+        "probes": {"tip": {"body": "plate", "near": [0.0, L]}}, "terms": terms})
+    ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", plate,
+                                                 fixed=plate[:, 1] < 0)], progress=False)
+    d = ds.probe_displacement.sel(probe="tip", space="x").values
+    return ds.probe_time.values, d, int(ds.sizes["particle"]), float(ds.attrs["wall_time_s"])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dx", type=float, nargs="+", default=[0.002, 0.001])
+    ap.add_argument("--kgc", type=float, nargs="+", default=[0.7, 0.05],
+                    help="KGC min_determinant values to compare (0.7 = the configs' default)")
+    ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--threads", type=int, default=None)
+    a = ap.parse_args()
+    inertia = T ** 3 / 12
+    static = RHO * T * GX * L ** 4 / (8 * E * inertia)
+    period = 2 * np.pi / (1.875 ** 2 * np.sqrt(E * inertia / (RHO * T * L ** 4)))
+    print(f"beam theory: static tip deflection {1e3 * static:.2f} mm, first period {period:.3f} s, "
+          f"undamped first peak {2e3 * static:.2f} mm at {period / 2:.3f} s")
+    print("| dx [mm] | particles across | KGC min_det | first peak [mm] (x theory) | at [s] | "
+          "mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
+    print("|---|---|---|---|---|---|---|")
+    for dx in a.dx:
+        for md in a.kgc:
+            t, d, n, wall = run(dx, a.t_end, md, a.threads)
+            first = t < 0.75 * period
+            k = int(np.argmax(np.where(first, d, -np.inf)))
+            late = t >= 0.4
+            mean = f"{1e3 * d[late].mean():.2f} ({d[late].mean() / static:.2f})" if late.any() else "-"
+            print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {1e3 * d[k]:.2f} "
+                  f"({d[k] / (2 * static):.2f}) | {t[k]:.3f} | {mean} | {wall:.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

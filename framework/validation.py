@@ -1,0 +1,195 @@
+"""Compare a run's probes with published data: peak, time of peak, RMS error; tables and plots.
+
+Used by ``hydrosph compare RUN.nc`` and the validation docs. The reference data are the CSV
+files of ``shared/reference`` (provenance in their SOURCES.md), read as they are, never
+re-typed. Where they are looked for, first match wins: ``--reference DIR``,
+``$HYDROSPH_REFERENCE``, ``../shared/reference`` next to the checkout, and the unchanged copy
+in ``docs/validation/reference`` (kept identical by a test).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+_ROOT = Path(__file__).resolve().parent.parent
+
+
+def reference_dir(explicit: str | Path | None = None) -> Path:
+    candidates = [explicit, os.environ.get("HYDROSPH_REFERENCE"),
+                  _ROOT.parent / "shared" / "reference", _ROOT / "docs" / "validation" / "reference"]
+    for c in candidates:
+        if c and (Path(c) / "SOURCES.md").exists():
+            return Path(c)
+    raise InputError("reference data not found: pass --reference DIR (the folder with "
+                     "SOURCES.md and the CSV files) or set HYDROSPH_REFERENCE")
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@dataclass(frozen=True)
+class Series:
+    """One reference curve: label, times [s], values [m], and whether targets apply to it."""
+
+    label: str
+    t: np.ndarray
+    y: np.ndarray
+    target: bool = False
+
+
+def _series(rows, tcol, ycol, label, target=False, **where) -> Series:
+    sel = [r for r in rows if all(r[k] == v for k, v in where.items())]
+    t = np.array([float(r[tcol]) for r in sel])
+    y = np.array([float(r[ycol]) for r in sel])
+    order = np.argsort(t)
+    return Series(label, t[order], y[order], target)
+
+
+def references(case: str, ref: Path) -> dict[str, list[Series]]:
+    """Reference curves by displacement component ("dx", "dy") for a case type."""
+    if case == "elastic_gate":
+        out = {}
+        for comp in ("dx", "dy"):
+            rows = read_csv(ref / f"antoci2007_gate_tip_{comp}_experiment.csv")
+            out[comp] = [_series(rows, "t_s", f"{comp}_m", f"experiment (Antoci 2007), "
+                                 f"digitisation {d}", True, digitisation=d) for d in ("A", "B")]
+            rows = read_csv(ref / "antoci_gate_tip_numerical_comparators.csv")
+            for key in sorted({(r["method"], r["digitisation"]) for r in rows
+                               if r["component"] == comp}):
+                out[comp].append(_series(rows, "t_s", "disp_m", f"{key[0]} ({key[1]})",
+                                         method=key[0], digitisation=key[1], component=comp))
+        return out
+    if case == "elastic_plate":
+        series = [_series(read_csv(ref / "idelsohn2008_obstacle_tip_dx.csv"), "t_s", "dx_m",
+                          "PFEM (Idelsohn 2008)", True),
+                  _series(read_csv(ref / "liu2013_obstacle_tip_dx.csv"), "t_s", "dx_m",
+                          "SPH (Liu, Shao & Li 2013)")]
+        rows = read_csv(ref / "obstacle_tip_dx_other_numerical.csv")
+        for method in sorted({r["method"] for r in rows}):
+            series.append(_series(rows, "t_s", "dx_m", method, method=method))
+        return {"dx": series}
+    raise InputError(f"no reference data for case type '{case}'; available: elastic_gate, "
+                     f"elastic_plate")
+
+
+PROBES = {"elastic_gate": "gate_tip", "elastic_plate": "plate_tip"}
+#: validation targets (issue 3): peak within a fraction of the reference peak, and either the
+#: time of the peak (gate) or the onset of motion, i.e. the impact (plate), within a time [s]
+TARGETS = {"elastic_gate": {"peak": 0.10, "t_peak": 0.02},
+           "elastic_plate": {"peak": 0.10, "onset": 0.01}}
+
+
+def onset(t: np.ndarray, y: np.ndarray, level: float = 1e-3) -> float:
+    """First time |y| exceeds ``level`` [m] (NaN if never)."""
+    k = np.flatnonzero(np.abs(y) > level)
+    return float(t[k[0]]) if k.size else float("nan")
+
+
+def metrics(t: np.ndarray, y: np.ndarray, ref: Series) -> dict[str, float]:
+    """Peak, time of peak, onset and RMS error of (t, y) against a reference curve, over the
+    reference's time span (the run is interpolated onto the reference times it covers)."""
+    span = (t >= ref.t.min()) & (t <= ref.t.max())
+    ts, ys = (t[span], y[span]) if span.any() else (t, y)
+    k, kr = int(np.argmax(ys)), int(np.argmax(ref.y))
+    cover = (ref.t >= t.min()) & (ref.t <= t.max())
+    err = np.interp(ref.t[cover], t, y) - ref.y[cover]
+    return {
+        "peak": float(ys[k]), "t_peak": float(ts[k]),
+        "ref_peak": float(ref.y[kr]), "ref_t_peak": float(ref.t[kr]),
+        "peak_error": float(ys[k] / ref.y[kr] - 1.0), "t_peak_error": float(ts[k] - ref.t[kr]),
+        "rms": float(np.sqrt(np.mean(err ** 2))) if err.size else float("nan"),
+        "onset": onset(t, y), "ref_onset": onset(ref.t, ref.y),
+        "covered": float(cover.mean()),
+    }
+
+
+def run_series(ds, case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    probe = PROBES[case]
+    if probe not in list(ds.probe.values):
+        raise InputError(f"the run has no probe '{probe}'; probes: "
+                         f"{', '.join(map(str, ds.probe.values)) or 'none'}")
+    d = ds.probe_displacement.sel(probe=probe).values
+    return ds.probe_time.values, {"dx": d[:, 0], "dy": d[:, 1]}
+
+
+def case_type(ds) -> str:
+    import yaml
+
+    cfg = yaml.safe_load(ds.attrs["config"])
+    return (cfg.get("case") or {}).get("type", "")
+
+
+def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
+    """The comparison table (markdown) and its rows."""
+    case = case_type(ds)
+    refs = references(case, reference_dir(ref_dir))
+    t, run = run_series(ds, case)
+    tol = TARGETS[case]
+    rows = []
+    for comp, series in refs.items():
+        for s in series:
+            m = metrics(t, run[comp], s)
+            ok = (abs(m["peak_error"]) <= tol["peak"]
+                  and abs(m["t_peak_error"]) <= tol.get("t_peak", np.inf)
+                  and abs(m["onset"] - m["ref_onset"]) <= tol.get("onset", np.inf))
+            rows.append({"component": comp, "reference": s.label, "target": s.target,
+                         "pass": ok if s.target else None, **m})
+    lines = [f"| {PROBES[case]} | reference | peak [mm] (ref) | t peak [s] (ref) | peak error | "
+             f"onset >1 mm [s] (ref) | RMS [mm] | target |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        tgt = ("met" if r["pass"] else "MISSED") if r["target"] else "-"
+        lines.append(
+            f"| {r['component']} | {r['reference']} | {1e3 * r['peak']:.1f} ({1e3 * r['ref_peak']:.1f}) | "
+            f"{r['t_peak']:.3f} ({r['ref_t_peak']:.3f}) | {100 * r['peak_error']:+.1f} % | "
+            f"{r['onset']:.3f} ({r['ref_onset']:.3f}) | {1e3 * r['rms']:.2f} | {tgt} |")
+    what = [f"peak within {100 * tol['peak']:.0f} %"]
+    if "t_peak" in tol:
+        what.append(f"time of peak within {tol['t_peak']} s")
+    if "onset" in tol:
+        what.append(f"onset of motion (impact) within {tol['onset']} s")
+    lines.append(f"\nTargets ({', '.join(what)}) apply to the rows marked; the others are "
+                 f"comparisons. Onset: first time |d| > 1 mm (coarse for sparse references).")
+    return "\n".join(lines), rows
+
+
+def plot(ds, out: str | Path, ref_dir=None) -> Path:
+    """A figure like the paper's Fig 7 (gate: dx and dy) or Fig 11 (plate: dx)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    case = case_type(ds)
+    refs = references(case, reference_dir(ref_dir))
+    t, run = run_series(ds, case)
+    comps = list(refs)
+    fig, axes = plt.subplots(1, len(comps), figsize=(5.5 * len(comps), 4), squeeze=False)
+    res = f"dx = {1e3 * float(ds.attrs['dx']):g} mm"
+    for ax, comp in zip(axes[0], comps):
+        for s in refs[comp]:
+            if s.target:
+                ax.plot(s.t, 1e3 * s.y, "o" if "A" in s.label[-1] else "s", ms=5, mfc="none",
+                        label=s.label)
+            else:
+                ax.plot(s.t, 1e3 * s.y, lw=0.9, alpha=0.7, label=s.label)
+        ax.plot(t, 1e3 * run[comp], "k-", lw=2, label=f"hydrosph ({res})")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"{comp} of {PROBES[case]} [mm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(ds.attrs.get("title", ""), fontsize=9)
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
