@@ -176,24 +176,28 @@ class Simulation:
         """The material class of the material called ``name`` (under ``materials:``)."""
         return self.registry.materials[self.config.materials[name].type].obj
 
-    def _expand(self, name: str, where: str, strict: bool = True) -> list[int]:
-        """Body indices of a body, material or phase name (a phase may match no body)."""
-        groups = [g for g, (b, m) in enumerate(zip(self.body_names, self.material_names))
-                  if name in (b, m)]
+    def _expand(self, name: str, where: str, default: bool = False) -> list[int]:
+        """Body indices of a body, material or phase name (a phase may match no body).
+
+        A term's own defaults (``default``) name phases, also when a body or material happens to
+        be called "solid" or "fluid"."""
+        groups = [] if default and name in PHASES else [
+            g for g, (b, m) in enumerate(zip(self.body_names, self.material_names))
+            if name in (b, m)]
         if not groups:
             groups = [g for g, ph in enumerate(self.phase_names) if ph == name]
-        if not groups and (strict or name not in PHASES):
+        if not groups and name not in PHASES:
             raise ConfigError(f"{where}: unknown body, material or phase '{name}'; bodies: "
                               f"{', '.join(self.body_names)}; materials: "
                               f"{', '.join(self.config.materials)}; phases: {', '.join(PHASES)}")
         return groups
 
-    def _rows(self, names, where: str, strict: bool):
+    def _rows(self, names, where: str, default: bool = False):
         if not names:
             return None
         m = np.zeros(len(self.bodies), dtype=np.uint8)
         for name in names:
-            m[self._expand(name, where, strict)] = 1
+            m[self._expand(name, where, default)] = 1
         return None if m.all() else m  # all particles: no mask, no branch in the loop
 
     def _mask(self, t, kind: str):
@@ -202,17 +206,20 @@ class Simulation:
         key = f"terms.{t.config_key}"
         G = len(self.bodies)
         if kind == "pair":
-            own = t.name == t.config_key
-            rows = self._rows(t.params.on if own and t.params.on is not None else t.cls.default_on,
-                              f"{key}.on", strict=own and t.params.on is not None)
-            between = t.params.between if t.params.between is not None else t.cls.default_between
+            if t.name == t.config_key and t.params.on is not None:
+                rows = self._rows(t.params.on, f"{key}.on")
+            else:
+                rows = self._rows(t.cls.default_on, f"{key}.on", default=True)
+            between = t.params.between
+            default = between is None
+            if default:
+                between = t.cls.default_between
             if not between:
                 return None, rows
-            strict = t.params.between is not None
             m = np.zeros((G, G), dtype=np.uint8)
             for a, b in between:
-                for ga in self._expand(a, f"{key}.between", strict):
-                    for gb in self._expand(b, f"{key}.between", strict):
+                for ga in self._expand(a, f"{key}.between", default):
+                    for gb in self._expand(b, f"{key}.between", default):
                         m[ga, gb] = m[gb, ga] = 1
             return (None if m.all() else m), rows
         if t.params.between is not None and t.name == t.config_key:
@@ -224,8 +231,8 @@ class Simulation:
         if sel is None and t.params.between is not None:  # companion of a pair term
             sel = sorted({n for pair in t.params.between for n in pair})
         if sel is None:
-            return self._rows(t.cls.default_on, f"{key}.on", strict=False), None
-        return self._rows(sel, f"{key}.on", strict=True), None
+            return self._rows(t.cls.default_on, f"{key}.on", default=True), None
+        return self._rows(sel, f"{key}.on"), None
 
     def _probe_pid(self, ref: ProbeRef) -> int:
         if ref.body not in self.body_offset:

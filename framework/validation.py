@@ -173,7 +173,9 @@ def plot(ds, out: str | Path, ref_dir=None) -> Path:
     refs = references(case, reference_dir(ref_dir))
     t, run = run_series(ds, case)
     comps = list(refs)
-    fig, axes = plt.subplots(1, len(comps), figsize=(5.5 * len(comps), 4), squeeze=False)
+    gauges = list(ds.gauge.values) if "gauge_level" in ds and ds.sizes.get("gauge") else []
+    ncol = len(comps) + bool(gauges)
+    fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4), squeeze=False)
     res = f"dx = {1e3 * float(ds.attrs['dx']):g} mm"
     for ax, comp in zip(axes[0], comps):
         for s in refs[comp]:
@@ -185,6 +187,16 @@ def plot(ds, out: str | Path, ref_dir=None) -> Path:
         ax.plot(t, 1e3 * run[comp], "k-", lw=2, label=f"hydrosph ({res})")
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{comp} of {PROBES[case]} [mm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    if gauges:  # like the paper's Fig 8 (no public reference data: SOURCES.md)
+        ax = axes[0][-1]
+        for g in gauges:
+            x = float(ds.gauge_x.sel(gauge=g))
+            ax.plot(ds.probe_time.values, 1e3 * ds.gauge_level.sel(gauge=g).values,
+                    label=f"gauge {g} (x = {1e3 * x:g} mm)")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("water level [mm]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(ds.attrs.get("title", ""), fontsize=9)

@@ -77,10 +77,10 @@ class ArtificialStressTensor(ParticleTerm):
 class ArtificialStress(PairTerm):
     """Artificial stress force (Eq 19)."""
 
-    default_on = MOVING
-    default_between = BULK_PAIRS
     name = "artificial_stress"
     stage = "interaction"
+    default_on = MOVING
+    default_between = BULK_PAIRS
     #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case
     #: fractures (docs/physics.md, "Where KGC is applied"); override with terms.<name>.gradient
     gradient = "plain"

@@ -33,10 +33,10 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class Continuity(PairTerm):
     """Density rate from the velocity divergence (Eq 11; Eq 31 across materials)."""
 
-    default_on = MOVING
-    default_between = BULK_PAIRS
     name = "continuity"
     stage = "interaction"
+    default_on = MOVING
+    default_between = BULK_PAIRS
     equations = "Eq 11, 31"
     reads = ("v", "m", "rho", "mat")
     accumulates = ("drho",)

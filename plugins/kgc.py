@@ -48,9 +48,9 @@ def _finish(i, s, f, c):
 class KernelGradientCorrection(PairTerm):
     """Kernel gradient correction matrix L (Eq 15-16)."""
 
-    default_between = BULK_PAIRS
     name = "kgc"
     stage = "correction"
+    default_between = BULK_PAIRS
     equations = "Eq 15-16"
     gradient = "plain"
     reads = ("x", "m", "rho")

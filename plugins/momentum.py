@@ -28,10 +28,10 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class Momentum(PairTerm):
     """Acceleration from the pressure and deviatoric stress (Eq 12, 3)."""
 
-    default_on = MOVING
-    default_between = BULK_PAIRS
     name = "momentum"
     stage = "interaction"
+    default_on = MOVING
+    default_between = BULK_PAIRS
     #: plain by default: with KGC the force loses its i<->j antisymmetry and the rings case
     #: fractures (docs/physics.md, "Where KGC is applied"); override with terms.<name>.gradient
     gradient = "plain"

@@ -25,10 +25,10 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class VelocityGradient(PairTerm):
     """Velocity gradient tensor (input of Eq 5-7)."""
 
-    default_on = MOVING
-    default_between = BULK_PAIRS
     name = "velocity_gradient"
     stage = "interaction"
+    default_on = MOVING
+    default_between = BULK_PAIRS
     equations = "Eq 6-7, 14"
     reads = ("v", "m", "rho")
     writes = ("grad_v",)

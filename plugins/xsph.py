@@ -28,10 +28,10 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 class XSPH(PairTerm):
     """XSPH drift-velocity correction (Monaghan 1989)."""
 
-    default_on = MOVING
-    default_between = BULK_PAIRS
     name = "xsph"
     stage = "interaction"
+    default_on = MOVING
+    default_between = BULK_PAIRS
     equations = "Monaghan 1989"
     gradient = "plain"
     reads = ("v", "m", "rho")

@@ -170,3 +170,13 @@ def test_yaml_on_key_is_a_key_not_a_boolean(tmp_path):
                     "output: {every: 1.0e-4}\nterms:\n  gravity: {enabled: true, on: [s]}\n")
     cfg = hydrosph.load_config(path)
     assert cfg.terms.gravity.on == ["s"]
+
+
+def test_eos_fluid_min_pressure_bounds_only_the_fluid():
+    bodies, x, v, rho, tau, nw = split("rubber", seed=18)
+    p_free = run_terms({"eos": {}}, bodies).store.arrays["p"]
+    p = run_terms({"eos": {"fluid_min_pressure": 0.0}}, bodies).store.arrays["p"]
+    fluid = np.arange(len(x)) < nw
+    assert (p_free[fluid] < 0).any() and (p_free[~fluid] < 0).any()
+    np.testing.assert_array_equal(p[fluid], np.maximum(p_free[fluid], 0.0))
+    np.testing.assert_array_equal(p[~fluid], p_free[~fluid])   # solids keep their tension

@@ -120,3 +120,20 @@ def test_unknown_field_is_an_error(reg):
                       accumulates=("a",)))
     with pytest.raises(PluginError, match="unknown field 'nope'"):
         reg.check_fields()
+
+
+def test_override_rules(reg):
+    """An override needs an owner in an earlier stage; nobody may read the field in between."""
+    same = make(ParticleTerm, name="same_stage", stage="state", reads=("rho",), overrides=("p",))
+    between = make(PairTerm, name="reads_p_early", stage="boundary", reads=("p",),
+                   accumulates=("drho",))
+    reg.add_term(same)
+    reg.add_term(between)
+    with pytest.raises(PlanError, match="owner 'eos' runs in stage state; an override must run "
+                                        "in a later stage"):
+        plan_of(reg, "eos", "same_stage")
+    with pytest.raises(PlanError, match="'reads_p_early' .*reads field 'p' between its owner "
+                                        "'eos' and the override by 'wall_pressure'"):
+        plan_of(reg, "eos", "reads_p_early", "wall_pressure")
+    plan = plan_of(reg, "eos", "wall_pressure", "momentum")  # momentum reads p after both
+    assert [p.stage for p in plan.passes] == ["state", "boundary", "interaction"]

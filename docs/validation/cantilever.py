@@ -2,6 +2,13 @@
 """Bending stiffness of the SPH elastic solid: the elastic plate of paper 3.3 as a cantilever.
 
     python docs/validation/cantilever.py [--dx 0.002 0.001] [--t-end 1.0] [--kgc 0.7 0.05]
+    python docs/validation/cantilever.py --free [--dx 0.002 0.001]
+
+``--free``: the same plate without clamp or load, started in its first free-free bending mode
+(Euler-Bernoulli shape, beta L = 4.730, tip speed 0.05 m/s); the period of the tip motion
+against 2 pi / (beta^2 sqrt(EI / (rho A))) = 0.0259 s gives the stiffness ratio (T_theory/T)^2
+without any clamp effect. (Euler-Bernoulli neglects shear and rotary inertia, which lower the
+frequency of so stocky a plate, L/t = 6.7, by a few per cent.)
 
 The plate (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e. E = 1e6, nu = 0) is
 clamped at its base (3 fixed rows) and loaded from t = 0 by a uniform lateral body force
@@ -42,6 +49,35 @@ def run(dx: float, t_end: float, min_det: float | None, threads: int | None):
     return ds.probe_time.values, d, int(ds.sizes["particle"]), float(ds.attrs["wall_time_s"])
 
 
+def free_free(dx: float, min_det: float, threads: int | None) -> tuple[float, float]:
+    x = block(-T / 2, T / 2, 0.0, L, dx)
+    beta, sigma = 4.730 / L, 0.9825
+    y = x[:, 1]
+    shape = (np.cosh(beta * y) + np.cos(beta * y)
+             - sigma * (np.sinh(beta * y) + np.sin(beta * y)))
+    v = np.zeros_like(x)
+    v[:, 0] = 0.05 * shape / np.abs(shape).max()
+    inertia = T ** 3 / 12
+    period = 2 * np.pi / (beta ** 2 * np.sqrt(E * inertia / (RHO * T)))
+    cfg = hydrosph.load_config({
+        "dx": dx, "threads": threads,
+        "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
+                                "shear_modulus": 0.5e6}},
+        "time": {"dt": 5e-6, "t_end": 2.2 * period},
+        "output": {"every": 2.2 * period, "probe_every": 1e-4},
+        "probes": {"tip": {"body": "plate", "near": [0.0, L]}},
+        "terms": {"kgc": {"min_determinant": min_det}, "eos": {}, "continuity": {},
+                  "momentum": {}, "velocity_gradient": {}, "jaumann": {},
+                  "artificial_viscosity": {"alpha": 1.0, "beta": 1.0},
+                  "artificial_stress": {"e": 0.3, "q": 4.0}}})
+    ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", x, v)], progress=False)
+    d = ds.probe_displacement.sel(probe="tip", space="x").values
+    t = ds.probe_time.values
+    d = d - np.polyval(np.polyfit(t, d, 1), t)          # remove the drift of the free body
+    crossings = t[1:][np.diff(np.sign(d)) != 0]
+    return period, 2 * float(np.mean(np.diff(crossings)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dx", type=float, nargs="+", default=[0.002, 0.001])
@@ -49,7 +85,18 @@ def main() -> None:
                     help="KGC min_determinant values to compare (0.7 = the configs' default)")
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--free", action="store_true", help="free-free vibration instead")
     a = ap.parse_args()
+    if a.free:
+        print("| dx [mm] | particles across | KGC min_det | period [s] | theory [s] | "
+              "stiffness ratio |")
+        print("|---|---|---|---|---|---|")
+        for dx in a.dx:
+            for md in a.kgc:
+                theory, period = free_free(dx, md, a.threads)
+                print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {period:.4f} | {theory:.4f} | "
+                      f"{(theory / period) ** 2:.2f} |", flush=True)
+        return
     inertia = T ** 3 / 12
     static = RHO * T * GX * L ** 4 / (8 * E * inertia)
     period = 2 * np.pi / (1.875 ** 2 * np.sqrt(E * inertia / (RHO * T * L ** 4)))
