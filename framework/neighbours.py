@@ -102,9 +102,17 @@ class CellGrid:
         hi = x.max(axis=0)
         cell = radius
         span = np.maximum(hi - lo, radius)
-        # keep the grid O(N) even if a few particles fly far away
-        while (span[0] / cell + 1) * (span[1] / cell + 1) > 16 * n + 64:
-            cell *= 2.0
+        limit = 16 * n + 64
+        if (span[0] / cell + 1) * (span[1] / cell + 1) > limit:
+            # a few particles flew far away: cover the bulk (0.1-99.9 percentiles) and put the
+            # outliers in the border cells (_cell_ids clamps). Clamping is a projection onto the
+            # box, which never increases distances, so true neighbours stay in adjacent cells
+            # (the scan checks real distances); the cells keep their size and the scan O(N).
+            lo = np.maximum(lo, np.percentile(x, 0.1, axis=0) - radius)
+            hi = np.minimum(hi, np.percentile(x, 99.9, axis=0) + radius)
+            span = np.maximum(hi - lo, radius)
+        while (span[0] / cell + 1) * (span[1] / cell + 1) > limit:
+            cell *= 2.0  # the bulk itself is spread out: coarser cells
         self.cell = cell
         self.xmin, self.ymin = float(lo[0]), float(lo[1])
         self.ncx = int(span[0] / cell) + 1

@@ -34,3 +34,20 @@ def test_rebuild_criterion_and_sort_permutation():
     assert nl.needs_rebuild(y)
     perm = nl.sort_permutation(x)
     assert sorted(perm) == list(range(len(x)))
+
+
+def test_far_outliers_keep_cells_small_and_lists_exact():
+    """A few particles thrown far away (a splash) must not coarsen the grid for everyone."""
+    from hydrosph.neighbours import CellGrid
+
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 1, (2000, 2))
+    x[:3] = [[500.0, 500.0], [500.01, 500.0], [-300.0, 2.0]]   # two close together, far away
+    grid = CellGrid(x, 0.03)
+    assert grid.cell == 0.03
+    nl = NeighbourList(0.03, 0.0)
+    nl.build(x)
+    ref = brute(x, 0.03)
+    for i in range(len(x)):
+        assert set(nl.nbr[nl.start[i]:nl.start[i + 1]]) == ref[i]
+    assert 1 in ref[0] and 0 in ref[1]
