@@ -122,6 +122,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
                 dt = min(sim.stable_dt(), tc.t_end - t)
                 sim.step(dt)
                 sim.t = t + dt
+            sim.check_speed()
             if step_hook:
                 pm.hook.hydrosph_step_end(simulation=sim, step=sim.step_count, time=sim.t)
             wall = _time.perf_counter() - wall0

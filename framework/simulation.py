@@ -340,6 +340,25 @@ class Simulation:
             raise RunError(f"non-positive density at t = {self.t:.6g} s (step {self.step_count}); "
                            f"reduce time.dt")
 
+    def check_speed(self) -> None:
+        """Stop with a clear error when a particle moves faster than the largest sound speed.
+
+        Weakly-compressible SPH needs |v| << c0; a particle faster than max c0 is a numerical
+        blow-up (it would also force a neighbour-list rebuild at every step and crawl on)."""
+        A = self.store.arrays
+        v2 = np.einsum("ij,ij->i", A["v"], A["v"])
+        k = int(np.argmax(v2))
+        cmax = float(A["c0"].max())
+        if v2[k] > cmax * cmax:
+            g = int(A["group"][k])
+            x, y = A["x"][k]
+            raise RunError(
+                f"the simulation became unstable at t = {self.t:.6g} s (step {self.step_count}): "
+                f"particle {int(self.store.pid[k])} of body '{self.body_names[g]}' at "
+                f"({x:.4g}, {y:.4g}) m moves at {np.sqrt(v2[k]):.3g} m/s, faster than the "
+                f"largest sound speed c0 = {cmax:.3g} m/s. Reduce time.dt or dx, or check the "
+                f"interaction terms near that point (the output so far is kept, status failed)")
+
     # ------------------------------------------------------------------ diagnostics
     def probe_positions(self) -> np.ndarray:
         rows = self.store.index_of[self.probe_pids]

@@ -79,3 +79,18 @@ def test_observer_hooks_are_called(tmp_path):
     assert np.isclose(rec.steps[-1][1], 1e-4)
     assert np.allclose(rec.frames, [0.0, 1e-4])
     assert rec.end == "completed"
+
+
+def test_a_supersonic_particle_stops_the_run_with_a_clear_error(tmp_path):
+    cfg = hydrosph.load_config(base_config({"eos": {}, "momentum": {}}))
+    x = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01], [0.5, 0.5]])
+    v = np.zeros_like(x)
+    v[3] = [80.0, 0.0]                      # the materials' c0 is at most 50 m/s
+    out = tmp_path / "run.nc"
+    with pytest.raises(hydrosph.RunError, match=r"particle 3 of body 'b' .* moves at 80 m/s, "
+                                                r"faster than the largest sound speed c0 = 50"):
+        hydrosph.run(cfg, out=out, bodies=[hydrosph.Body("b", "solid", x, v)], progress=False)
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:          # what ran is kept, marked as failed
+        assert ds.attrs["status"] == "failed"
