@@ -138,6 +138,7 @@ class Simulation:
         A = self.store.arrays
         k = 0
         self.body_offset = {}
+        gravity = self.config.enabled_terms().get("gravity")  # for the hydrostatic start
         for g, b in enumerate(self.bodies):
             sl = slice(k, k + b.n)
             self.body_offset[b.name] = k
@@ -150,7 +151,6 @@ class Simulation:
             A["v"][sl][b.fixed] = 0.0
             A["rho"][sl] = b.rho if b.rho is not None else props["rho0"]
             surface = self.geometry.hydrostatic.get(b.name)
-            gravity = self.config.enabled_terms().get("gravity")
             if b.rho is None and surface is not None and gravity is not None and gravity.enabled:
                 gabs = math.hypot(gravity.gx, gravity.gy)  # hydrostatic start (Eq 8 inverted)
                 A["rho"][sl] = props["rho0"] * (
