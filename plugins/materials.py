@@ -66,12 +66,17 @@ class ElasticSolid:
         return {"rho0": params.density, "c0": params.c0, "G": params.shear_modulus}
 
 
-class FluidParams(_WeaklyCompressible):
+class _CompressibilityParams(_WeaklyCompressible):
+    """rho0 and the compressibility modulus zeta of a fluid (or c0)."""
+
     _modulus = "compressibility_modulus"
 
-    type: Literal["fluid"] = "fluid"
     compressibility_modulus: float | None = Field(
         None, gt=0, le=1e13, description="compressibility modulus zeta [Pa]; c0 = sqrt(zeta/rho0)")
+
+
+class FluidParams(_CompressibilityParams):
+    type: Literal["fluid"] = "fluid"
     viscosity: float = Field(1.0e-3, ge=0, le=1e6, description="dynamic viscosity mu [Pa s]")
 
 
@@ -88,13 +93,10 @@ class Fluid:
         return {"rho0": params.density, "c0": params.c0, "G": 0.0, "mu": params.viscosity}
 
 
-class WallParams(_WeaklyCompressible):
-    _modulus = "compressibility_modulus"
+class WallParams(_CompressibilityParams):
+    """rho0 and zeta (or c0) of the fluid a wall holds: c0 sets the repulsion's c."""
 
     type: Literal["wall"] = "wall"
-    compressibility_modulus: float | None = Field(
-        None, gt=0, le=1e13, description="zeta of the fluid held [Pa]; c0 = sqrt(zeta/rho0) "
-        "converts the wall pressure to a density and sets the repulsion's c")
 
 
 class Wall:
