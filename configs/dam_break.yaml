@@ -22,6 +22,7 @@ output:
 terms:
   kgc: {enabled: true}
   eos: {enabled: true, fluid_min_pressure: 0.0}  # no tension in the water
+  density_floor: {enabled: true}              # rho >= rho0 where p = 0 (splash particles)
   continuity: {enabled: true}
   momentum: {enabled: true}
   viscosity: {enabled: true}

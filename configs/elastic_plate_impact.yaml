@@ -31,6 +31,7 @@ terms:
   # the same term set and coefficients as configs/elastic_gate.yaml
   kgc: {enabled: true}
   eos: {enabled: true, fluid_min_pressure: 0.0}  # no tension in the water
+  density_floor: {enabled: true}              # rho >= rho0 where p = 0 (splash particles)
   continuity: {enabled: true}                 # Eq 11, Eq 31 across materials (CD-FSIT)
   momentum: {enabled: true}                   # fluid and solid see each other's stress
   viscosity: {enabled: true}

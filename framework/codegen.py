@@ -86,7 +86,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
         imports[f"_T{k}"] = t.cls
     outputs = []
     for t in p.terms:
-        for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.accumulates):
+        for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.constrains, *t.cls.accumulates):
             if fname not in outputs:
                 outputs.append(fname)
     any_mask = any(masks) or any(rows)
@@ -226,7 +226,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                 ind = 3
             src(ind, f"t{k} = _b{k}(i, f, c{k})")
             pos = 0
-            for fname in (*t.cls.writes, *t.cls.overrides):
+            for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.constrains):
                 for c in range(fields[fname].ncomp):
                     src(ind, _store(fields[fname], fname, c, f"t{k}[{pos}]", "="))
                     pos += 1

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from .errors import PluginError
 from .fields import FieldCatalogue, core_catalogue
-from .terms import STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
+from .terms import AFTER_STEP, STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
 
 
 @dataclass
@@ -71,7 +71,7 @@ class Registry:
         """After all plugins registered: every declared field must exist in the catalogue."""
         for entry in self.terms.values():
             for cls in (entry.obj, *entry.obj.companions):
-                for attr in ("reads", "writes", "overrides", "accumulates"):
+                for attr in ("reads", "writes", "overrides", "constrains", "accumulates"):
                     for name in getattr(cls, attr):
                         if name not in self.fields:
                             raise PluginError(
@@ -92,6 +92,31 @@ class Registry:
                             f"term '{cls.name}' accumulates into '{name}', which is not an "
                             f"accumulator field; declare it under `writes` instead"
                         )
+                self._check_constraint(cls)
+
+    def _check_constraint(self, cls) -> None:
+        """Constraint terms (run after each step) rewrite state fields and nothing else."""
+        after = cls.stage in AFTER_STEP
+        if cls.constrains and not after:
+            raise PluginError(
+                f"term '{cls.name}' (stage {cls.stage}) constrains "
+                f"{', '.join(cls.constrains)}; only a term of stage {AFTER_STEP[0]} (run after "
+                f"each time step) may rewrite state fields")
+        if not after:
+            return
+        out = (*cls.writes, *cls.overrides, *cls.accumulates)
+        if out:
+            raise PluginError(
+                f"term '{cls.name}' (stage {cls.stage}) produces {', '.join(out)}; a constraint "
+                f"runs after the step, outside the rate evaluation, and may only rewrite the "
+                f"state fields it lists in `constrains`")
+        for name in (*cls.constrains, *cls.reads):
+            role = self.fields[name].role
+            if role != "state":
+                what = "constrains" if name in cls.constrains else "reads"
+                raise PluginError(
+                    f"term '{cls.name}' (stage {cls.stage}) {what} '{name}', a {role} field; "
+                    f"a constraint sees the new state only, so it may use state fields only")
 
 
 def _check_term(cls, plugin: str) -> None:

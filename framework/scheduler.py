@@ -83,6 +83,8 @@ class Plan:
                     bits.append("overrides " + ", ".join(t.cls.overrides) + " on its particles")
                 if t.cls.accumulates:
                     bits.append("adds to " + ", ".join(t.cls.accumulates))
+                if t.cls.constrains:
+                    bits.append("bounds " + ", ".join(t.cls.constrains) + " after each step")
                 if p.kind == "pair" and self.gradient_of(t) != "plain":
                     bits.append(f"{self.gradient_of(t)} gradient")
                 on = t.params.on or t.cls.default_on

@@ -13,7 +13,7 @@ from .codegen import compile_pass
 from .errors import ConfigError, InputError, PluginError, RunError
 from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
 from .scheduler import build_plan
-from .terms import PlanContext
+from .terms import AFTER_STEP, PlanContext
 
 #: material phases, in the order of the ``phase`` field's codes
 PHASES = ("fluid", "solid", "wall")
@@ -58,7 +58,8 @@ class Simulation:
         self.plan = build_plan(config.enabled_terms(), registry)
         ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names,
                           terms=config.enabled_terms())
-        self.passes = []
+        self.passes = []      # the evaluation of the rates, in order
+        self.after_step = []  # constraint passes, run on the new state after each step
         for p in self.plan.passes:
             sel = [self._mask(t, p.kind) for t in p.terms]
             masks = [m for m, _ in sel]
@@ -73,7 +74,8 @@ class Simulation:
             args = (tuple(m if m is not None else dummy for m in masks),)
             if p.kind == "pair":
                 args += (tuple(r if r is not None else dummy[0] for r in rows),)
-            self.passes.append((compiled, flat, args))
+            (self.after_step if p.stage in AFTER_STEP else self.passes).append(
+                (compiled, flat, args))
 
         produced = {f for t in self.plan.terms for f in (*t.cls.writes, *t.cls.accumulates)}
         self.accumulators = [n for n, s in registry.fields.specs.items()
@@ -96,7 +98,7 @@ class Simulation:
         self.t = 0.0
         self.step_count = 0
         self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
-        for compiled, *_ in self.passes:
+        for compiled, *_ in (*self.passes, *self.after_step):
             self.timings[f"pass:{compiled.pass_.stage}"] = 0.0
 
     # ------------------------------------------------------------------ set-up
@@ -326,7 +328,19 @@ class Simulation:
         t0 = _time.perf_counter()
         self.integrator.step(self, dt)
         self.timings["integrate"] += _time.perf_counter() - t0
+        self.apply_constraints()
         self.step_count += 1
+
+    def apply_constraints(self) -> None:
+        """Run the ``constraint`` stage (bounds on the new state, e.g. ``density_floor``).
+
+        The rates of the last evaluation are kept: they belong to the predicted state of the
+        step just taken, and a bound changes the state by at most one step's drift.
+        """
+        for compiled, consts, masks in self.after_step:
+            t0 = _time.perf_counter()
+            self._run_pass(compiled, consts, masks)
+            self.timings[f"pass:{compiled.pass_.stage}"] += _time.perf_counter() - t0
 
     def check_finite(self) -> None:
         A = self.store.arrays

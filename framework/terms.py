@@ -20,6 +20,11 @@ neighbours j go to row i only (gather form: race-free and deterministic). A pair
 
 Particle terms (stages ``state``, ``constitutive``, ``external``) supply
 ``particle(i, f, c) -> tuple`` and may read row i of any available field.
+
+Constraint terms (stage ``constraint``) run once after every time step, not in the evaluation
+of the rates: ``particle(i, f, c)`` returns new values of the *state* fields listed in
+``constrains`` (e.g. a lower bound on the density), stored on the term's particles only.
+They read state fields only (derived fields belong to the last evaluation).
 """
 
 from __future__ import annotations
@@ -39,7 +44,10 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("interaction", "pair"),     # every pairwise sum: continuity, momentum, gradients, repulsion
     ("constitutive", "particle"),  # rates from gradients (Jaumann stress rate)
     ("external", "particle"),    # body forces (gravity), per-particle sources
+    ("constraint", "particle"),  # after each time step: bounds on the new state (not a rate)
 )
+#: Stages run once per time step on the integrated state, outside the evaluation of the rates.
+AFTER_STEP = ("constraint",)
 STAGE_KIND = dict(STAGES)
 STAGE_ORDER = {name: k for k, (name, _) in enumerate(STAGES)}
 
@@ -92,6 +100,8 @@ class Term:
     #: Derived fields this term rewrites on its own particles (``on``) after their owner, in a
     #: later stage (a boundary condition: the wall term sets ``p`` on wall particles).
     overrides: ClassVar[tuple[str, ...]] = ()
+    #: State fields a ``constraint``-stage term rewrites on its particles after each time step.
+    constrains: ClassVar[tuple[str, ...]] = ()
     #: Default ``on`` / ``between`` when the config gives none: names of phases (fluid, solid,
     #: wall), bodies or materials. Empty = all particles / all pairs.
     default_on: ClassVar[tuple[str, ...]] = ()
