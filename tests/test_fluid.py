@@ -180,3 +180,60 @@ def test_eos_fluid_min_pressure_bounds_only_the_fluid():
     assert (p_free[fluid] < 0).any() and (p_free[~fluid] < 0).any()
     np.testing.assert_array_equal(p[fluid], np.maximum(p_free[fluid], 0.0))
     np.testing.assert_array_equal(p[~fluid], p_free[~fluid])   # solids keep their tension
+
+
+def test_density_floor_bounds_only_the_fluid_after_a_step():
+    """density_floor (constraint stage): rho = max(rho, rho0 + p_min / c0^2) on fluid rows only,
+    applied to the new state after each step (not inside the rate evaluation)."""
+    bodies, x, v, rho, tau, nw = split("rubber", seed=19)
+    fluid = np.arange(len(x)) < nw
+    cfg = hydrosph.load_config(base_config(
+        {"eos": {"fluid_min_pressure": -200.0}, "density_floor": {}}, materials=MATERIALS))
+    sim = Simulation(cfg, bodies=bodies)
+    A = sim.store.arrays
+    before = A["rho"].copy()
+    assert (before[fluid] < 1000.0 - 200.0 / 40.0**2).any() and (before[~fluid] < 1100.0).any()
+    sim.evaluate()
+    np.testing.assert_array_equal(A["rho"], before)            # not part of the rates
+    sim.apply_constraints()
+    floor = 1000.0 - 200.0 / 40.0**2                            # rho0 + p_min / c0^2
+    np.testing.assert_array_equal(A["rho"][fluid], np.maximum(before[fluid], floor))
+    np.testing.assert_array_equal(A["rho"][~fluid], before[~fluid])   # solids untouched
+    assert "bounds rho after each step; on fluid" in sim.plan.explain()
+
+
+def test_density_floor_keeps_an_expanding_splash_finite():
+    """A free water blob flying apart (no tension): continuity alone drives its density far below
+    rho0 (its volumes m/rho inflate); with the floor rho >= rho0 and the mass is unchanged."""
+    n = 8
+    g = (np.arange(n) - (n - 1) / 2) * DX
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()])
+    v = 200.0 * x                                               # radial: div v = 400 s-1
+    terms = {"eos": {"fluid_min_pressure": 0.0}, "continuity": {}, "momentum": {}}
+    out = {}
+    for floor in (False, True):
+        t = dict(terms, **({"density_floor": {}} if floor else {}))
+        cfg = hydrosph.load_config(base_config(t, materials=MATERIALS,
+                                               time={"dt": 2e-6, "t_end": 1e-3}))
+        sim = Simulation(cfg, bodies=[hydrosph.Body("blob", "water", x, v)])
+        m0 = sim.store.arrays["m"].sum()
+        for _ in range(150):
+            sim.step(2e-6)
+        out[floor] = sim.store.arrays["rho"].copy()
+        assert sim.store.arrays["m"].sum() == m0
+    assert out[False].min() < 950.0                              # the drift the floor removes
+    assert out[True].min() >= 1000.0
+
+
+def test_density_floor_needs_a_pressure_bound():
+    from hydrosph.errors import ConfigError
+
+    bodies, *_ = split("rubber", seed=20)
+    cfg = hydrosph.load_config(base_config({"eos": {}, "density_floor": {}}, materials=MATERIALS))
+    with pytest.raises(ConfigError, match="terms.density_floor.pressure: not set and "
+                                          "terms.eos.fluid_min_pressure is null"):
+        Simulation(cfg, bodies=bodies)
+    cfg = hydrosph.load_config(base_config({"eos": {}, "density_floor": {"pressure": 0.0}},
+                                           materials=MATERIALS))
+    Simulation(cfg, bodies=bodies, compile=False)

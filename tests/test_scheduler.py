@@ -1,5 +1,7 @@
 """The plan derives order from declarations and refuses impossible compositions by name."""
 
+import copy
+
 import numba
 import pytest
 
@@ -137,3 +139,27 @@ def test_override_rules(reg):
         plan_of(reg, "eos", "reads_p_early", "wall_pressure")
     plan = plan_of(reg, "eos", "wall_pressure", "momentum")  # momentum reads p after both
     assert [p.stage for p in plan.passes] == ["state", "boundary", "interaction"]
+
+
+def test_constraint_rules(reg):
+    """Only constraint-stage terms rewrite state, and they produce and read nothing else."""
+    outside = make(ParticleTerm, name="clamp_in_state", stage="state", reads=("rho",),
+                   constrains=("rho",))
+    writes = make(ParticleTerm, name="constraint_writes", stage="constraint", reads=("rho",),
+                  constrains=("rho",), writes=("p",))
+    derived = make(ParticleTerm, name="constraint_reads_p", stage="constraint", reads=("p",),
+                   constrains=("rho",))
+    for bad, msg in ((outside, "only a term of stage constraint"),
+                     (writes, "produces p; a constraint runs after the step"),
+                     (derived, "reads 'p', a derived field")):
+        r = copy.copy(reg)
+        r.terms = dict(reg.terms)
+        r.add_term(bad)
+        with pytest.raises(PluginError, match=msg):
+            r.check_fields()
+    ok = make(ParticleTerm, name="rho_cap", stage="constraint", reads=("rho", "rho0"),
+              constrains=("rho",))
+    reg.add_term(ok)
+    reg.check_fields()
+    plan = plan_of(reg, "eos", "rho_cap")
+    assert [p.stage for p in plan.passes] == ["state", "constraint"]
