@@ -91,7 +91,8 @@ def cmd_run(args) -> int:
 
     pm, reg = _registry()
     out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
-    progress = None if not args.quiet else False
+    # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
+    progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
     ds = run_simulation(cfg, out=out, overwrite=args.overwrite, progress=progress,
                         registry=reg, plugin_manager=pm)
     if not args.quiet:

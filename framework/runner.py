@@ -16,11 +16,17 @@ from .simulation import Simulation, hook_has_impls
 
 
 class _Progress:
-    def __init__(self, enabled: bool, t_end: float):
-        self.enabled = enabled
+    """A rich progress bar (``True``), plain log lines every ``LINE_EVERY`` s of wall time for
+    logs and batch jobs (``"lines"``), or nothing (``False``)."""
+
+    LINE_EVERY = 30.0
+
+    def __init__(self, mode, t_end: float):
+        self.mode = "lines" if mode == "lines" else ("bar" if mode else None)
+        self.enabled = self.mode is not None
         self.t_end = t_end
-        self.last = 0.0
-        if enabled:
+        self.last = _time.perf_counter() if self.mode == "lines" else 0.0
+        if self.mode == "bar":
             from rich.console import Console
             from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -33,16 +39,24 @@ class _Progress:
             self.bar.start()
             self.task = self.bar.add_task("run", total=t_end, t=0.0, t_end=t_end, sps=0.0)
 
-    def update(self, t: float, sps: float, force: bool = False) -> None:
+    def update(self, t: float, sps: float, force: bool = False, wall: float = 0.0) -> None:
         if not self.enabled:
             return
         now = _time.perf_counter()
-        if force or now - self.last > 0.25:
-            self.bar.update(self.task, completed=min(t, self.t_end), t=t, sps=sps)
+        if self.mode == "bar":
+            if force or now - self.last > 0.25:
+                self.bar.update(self.task, completed=min(t, self.t_end), t=t, sps=sps)
+                self.last = now
+        elif force or now - self.last >= self.LINE_EVERY:
+            frac = min(t / self.t_end, 1.0) if self.t_end > 0 else 1.0
+            eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+            print(f"hydrosph: t = {t:.4g} / {self.t_end:.4g} s ({100 * frac:.1f} %), "
+                  f"{sps:.0f} steps/s, wall {wall / 60:.1f} min, ETA {eta / 60:.1f} min",
+                  file=sys.stderr, flush=True)
             self.last = now
 
     def close(self) -> None:
-        if self.enabled:
+        if self.mode == "bar":
             self.bar.stop()
 
 
@@ -74,7 +88,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
                           f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})")
     if progress is None:
         progress = sys.stderr.isatty()
-    bar = _Progress(bool(progress), tc.t_end)
+    bar = _Progress(progress, tc.t_end)
     pm = sim.pm
     step_hook = hook_has_impls(pm, "hydrosph_step_end")
     if pm is not None:
@@ -126,7 +140,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
             if step_hook:
                 pm.hook.hydrosph_step_end(simulation=sim, step=sim.step_count, time=sim.t)
             wall = _time.perf_counter() - wall0
-            bar.update(sim.t, sim.step_count / max(wall, 1e-9))
+            bar.update(sim.t, sim.step_count / max(wall, 1e-9), wall=wall)
         writer.write_probes(probe_t, probe_x, probe_g)
         sim.check_finite()
         status = "completed"
@@ -140,7 +154,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
                        f"{type(exc).__name__}: {exc}") from exc
     finally:
         wall = _time.perf_counter() - wall0
-        bar.update(sim.t, sim.step_count / max(wall, 1e-9), force=True)
+        bar.update(sim.t, sim.step_count / max(wall, 1e-9), force=True, wall=wall)
         bar.close()
         writer.close(status, wall_time_s=wall, steps=sim.step_count, t_final=sim.t,
                      neighbour_builds=sim.nl.builds)

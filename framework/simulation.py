@@ -414,7 +414,7 @@ def hook_has_impls(pm, name: str) -> bool:
 
 
 def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
-        overwrite: bool = False, progress: bool | None = None, registry=None,
+        overwrite: bool = False, progress: bool | str | None = None, registry=None,
         plugin_manager=None):
     """Run a simulation and return its output as an ``xarray.Dataset``.
 
@@ -424,7 +424,8 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     out : netCDF file to write as the run goes; ``None`` = a temporary file, loaded into memory.
     bodies : user-built bodies (replace the config's case); see :class:`hydrosph.Body`.
     overwrite : replace an existing ``out`` (otherwise an existing file is an error).
-    progress : show a progress bar (default: when stderr is a terminal).
+    progress : True = a progress bar, ``"lines"`` = a plain progress line on stderr every 30 s
+        of wall time (for logs), False = none; default: the bar when stderr is a terminal.
     registry, plugin_manager : from :func:`hydrosph.pluginmanager.make_plugin_manager` /
         ``build_registry`` (default: built-ins + installed entry points); observer hooks of the
         plugin manager's plugins are called.

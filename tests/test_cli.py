@@ -85,3 +85,17 @@ def test_console_script_installed():
     res = subprocess.run([sys.executable, "-m", "hydrosph.cli", "--version"], capture_output=True,
                          text=True)
     assert res.returncode == 0 and "hydrosph" in res.stdout
+
+
+def test_run_without_a_terminal_prints_progress_lines(tmp_path, capsys, monkeypatch):
+    """Under capture (no tty) `run` logs plain progress lines instead of a bar."""
+    from hydrosph.runner import _Progress
+
+    monkeypatch.setattr(_Progress, "LINE_EVERY", 0.0)
+    assert main(["run", RINGS, *TINY, "-o", str(tmp_path / "x.nc")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    lines = [e for e in err if e.startswith("hydrosph: t = ")]
+    assert len(lines) >= 4 and "steps/s" in lines[0] and "ETA" in lines[0]
+    assert "(100.0 %)" in lines[-1]
+    assert main(["run", RINGS, *TINY, "-q", "-o", str(tmp_path / "y.nc")]) == 0
+    assert "hydrosph: t = " not in capsys.readouterr().err
