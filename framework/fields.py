@@ -58,6 +58,7 @@ TENSOR2 = ("xx", "xy", "yx", "yy")
 CORE_FIELDS = (
     FieldSpec("x", "m", "position", SPACE, role="state"),
     FieldSpec("v", "m s-1", "velocity", SPACE, role="state"),
+    FieldSpec("x0", "m", "initial (reference) position", SPACE, role="state"),
     FieldSpec("rho", "kg m-3", "density", role="state"),
     FieldSpec("tau", "Pa", "deviatoric stress", SYM2, role="state"),
     FieldSpec("m", "kg", "particle mass", role="state"),

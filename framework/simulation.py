@@ -149,6 +149,7 @@ class Simulation:
             for name, value in props.items():
                 A[name][sl] = value
             A["x"][sl] = b.x
+            A["x0"][sl] = b.x
             A["v"][sl] = b.v
             A["v"][sl][b.fixed] = 0.0
             A["rho"][sl] = b.rho if b.rho is not None else props["rho0"]

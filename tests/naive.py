@@ -181,3 +181,28 @@ def viscosity(eps, mu, rho, m, g):
     ax = np.einsum("j,ij,ij->i", m, S[..., 0], g[..., 0]) + np.einsum("j,ij,ij->i", m, S[..., 1], g[..., 1])
     ay = np.einsum("j,ij,ij->i", m, S[..., 1], g[..., 0]) + np.einsum("j,ij,ij->i", m, S[..., 2], g[..., 1])
     return np.column_stack([ax, ay])
+
+
+def total_lagrangian(x0, x, m, rho0, c0, G, h, min_det=1e-3):
+    """Total-lagrangian solid: B (initial-configuration correction), F, PK1 (Saint Venant-
+    Kirchhoff, plane strain) and the acceleration sum_j V_j/rho0_i (P_i B_i + P_j B_j) grad W(X_ij).
+
+    Sums run over the pairs that are neighbours now (|x_ij| < 2h), like the engine's list."""
+    xij, r, _, _ = pairs(x, h)
+    X0ij, _, _, g0 = pairs(x0, h)
+    g0 = g0 * ((r > 0) & (r < 2 * h))[..., None]
+    V = m / rho0
+    A = np.einsum("j,ija,ijb->iab", V, -X0ij, g0)
+    B = np.empty_like(A)
+    for i in range(len(x)):
+        B[i] = np.eye(2) if np.linalg.det(A[i]) < min_det else np.linalg.inv(A[i]).T
+    t = np.einsum("iab,ijb->ija", B, g0)
+    F = np.einsum("j,ija,ijb->iab", V, -xij, t)
+    E = 0.5 * (np.einsum("iba,ibc->iac", F, F) - np.eye(2))
+    lam = rho0 * c0**2 - 2.0 * G / 3.0
+    S = (lam * np.trace(E, axis1=1, axis2=2))[:, None, None] * np.eye(2) + 2.0 * G[:, None, None] * E
+    P = np.einsum("iab,ibc->iac", F, S)
+    PB = np.einsum("iab,ibc->iac", P, B)
+    M = PB[:, None] + PB[None, :]
+    a = np.einsum("j,ijab,ijb->ia", V, M, g0) / rho0[:, None]
+    return B, F, P, a

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import pytest
 
@@ -6,6 +7,7 @@ import hydrosph
 from hydrosph.config import make_config_model
 from hydrosph.errors import ConfigError
 
+ROOT = Path(__file__).parent.parent
 RINGS = "configs/rubber_rings.yaml"
 
 
@@ -58,3 +60,12 @@ def test_schema_has_descriptions_and_units(registry):
     assert "initial particle spacing [m]" in text
     assert "artificial stress coefficient e" in text
     assert schema["additionalProperties"] is False
+
+
+@pytest.mark.parametrize("path", sorted(str(p) for p in Path(ROOT, "configs").glob("*.yaml")))
+def test_every_shipped_config_validates_and_plans(path):
+    """Each config under configs/ loads, builds its bodies and its plan (nothing compiled)."""
+    from hydrosph.simulation import Simulation
+
+    sim = Simulation(hydrosph.load_config(path), compile=False)
+    assert sim.n > 0 and sim.plan.terms

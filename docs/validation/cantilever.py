@@ -3,6 +3,10 @@
 
     python docs/validation/cantilever.py [--dx 0.002 0.001] [--t-end 1.0] [--kgc 0.7 0.05]
     python docs/validation/cantilever.py --free [--dx 0.002 0.001]
+    python docs/validation/cantilever.py --solid tl [--free] [--dx 0.002 0.001] --kgc 0
+
+``--solid tl``: the total-Lagrangian solid (term ``total_lagrangian``, not in the paper) instead
+of the paper's updated-Lagrangian one.
 
 ``--free``: the same plate without clamp or load, started in its first free-free bending mode
 (Euler-Bernoulli shape, beta L = 4.730, tip speed 0.05 m/s); the period of the tip motion
@@ -31,12 +35,20 @@ from hydrosph.plugins.cases.tanks import block
 L, T, E, RHO, GX = 0.08, 0.012, 1.0e6, 2500.0, 10.0
 
 
-def run(dx: float, t_end: float, min_det: float | None, threads: int | None):
+def solid_terms(solid: str, min_det: float | None) -> dict:
+    """The solid terms of configs/elastic_plate_impact.yaml (``ul``: the paper's updated-
+    Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian)."""
+    common = {"eos": {}, "continuity": {}, "artificial_viscosity": {"alpha": 1.0, "beta": 1.0}}
+    if solid == "tl":
+        return dict(common, total_lagrangian={})
+    return dict(common, kgc={} if min_det is None else {"min_determinant": min_det},
+                momentum={}, velocity_gradient={}, jaumann={},
+                artificial_stress={"e": 0.3, "q": 4.0})
+
+
+def run(dx: float, t_end: float, min_det: float | None, threads: int | None, solid: str = "ul"):
     plate = block(-T / 2, T / 2, -3 * dx, L, dx)
-    terms = {"kgc": {} if min_det is None else {"min_determinant": min_det}, "eos": {},
-             "continuity": {}, "momentum": {}, "velocity_gradient": {}, "jaumann": {},
-             "artificial_viscosity": {"alpha": 1.0, "beta": 1.0},
-             "artificial_stress": {"e": 0.3, "q": 4.0}, "gravity": {"gx": GX, "gy": 0.0}}
+    terms = dict(solid_terms(solid, min_det), gravity={"gx": GX, "gy": 0.0})
     cfg = hydrosph.load_config({
         "dx": dx, "threads": threads,
         "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
@@ -49,7 +61,8 @@ def run(dx: float, t_end: float, min_det: float | None, threads: int | None):
     return ds.probe_time.values, d, int(ds.sizes["particle"]), float(ds.attrs["wall_time_s"])
 
 
-def free_free(dx: float, min_det: float, threads: int | None) -> tuple[float, float]:
+def free_free(dx: float, min_det: float, threads: int | None,
+              solid: str = "ul") -> tuple[float, float]:
     x = block(-T / 2, T / 2, 0.0, L, dx)
     beta, sigma = 4.730 / L, 0.9825
     y = x[:, 1]
@@ -66,10 +79,7 @@ def free_free(dx: float, min_det: float, threads: int | None) -> tuple[float, fl
         "time": {"dt": 5e-6, "t_end": 2.2 * period},
         "output": {"every": 2.2 * period, "probe_every": 1e-4},
         "probes": {"tip": {"body": "plate", "near": [0.0, L]}},
-        "terms": {"kgc": {"min_determinant": min_det}, "eos": {}, "continuity": {},
-                  "momentum": {}, "velocity_gradient": {}, "jaumann": {},
-                  "artificial_viscosity": {"alpha": 1.0, "beta": 1.0},
-                  "artificial_stress": {"e": 0.3, "q": 4.0}}})
+        "terms": solid_terms(solid, min_det)})
     ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", x, v)], progress=False)
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     t = ds.probe_time.values
@@ -86,6 +96,9 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--free", action="store_true", help="free-free vibration instead")
+    ap.add_argument("--solid", choices=("ul", "tl"), default="ul",
+                    help="ul: the paper's updated-Lagrangian solid (Eq 5-7, 12); tl: the "
+                    "total-Lagrangian solid (term total_lagrangian; --kgc is then ignored)")
     a = ap.parse_args()
     if a.free:
         print("| dx [mm] | particles across | KGC min_det | period [s] | theory [s] | "
@@ -93,7 +106,7 @@ def main() -> None:
         print("|---|---|---|---|---|---|")
         for dx in a.dx:
             for md in a.kgc:
-                theory, period = free_free(dx, md, a.threads)
+                theory, period = free_free(dx, md, a.threads, a.solid)
                 print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {period:.4f} | {theory:.4f} | "
                       f"{(theory / period) ** 2:.2f} |", flush=True)
         return
@@ -107,7 +120,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for dx in a.dx:
         for md in a.kgc:
-            t, d, n, wall = run(dx, a.t_end, md, a.threads)
+            t, d, n, wall = run(dx, a.t_end, md, a.threads, a.solid)
             first = t < 0.75 * period
             k = int(np.argmax(np.where(first, d, -np.inf)))
             late = t >= 0.4

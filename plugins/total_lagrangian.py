@@ -1,0 +1,185 @@
+"""Total-Lagrangian elastic solid (beyond the paper): term ``total_lagrangian``.
+
+Liu, Shao & Li (2013) move solids with the updated-Lagrangian SPH of Eq 5-7, 12 (Jaumann rate
+of the Cauchy stress, gradients in the current configuration). Thin structures a few particles
+across come out too compliant in bending with it (docs/validation.md: stiffness ratio 0.54 at 6
+particles across). The total-Lagrangian form evaluates every solid sum in the *initial*
+configuration X (field ``x0``), with the kernel correction of that configuration, so linear
+displacement fields are reproduced exactly at every particle, surface included
+(e.g. Vignjevic et al. 2006; the solid of SPHinXsys):
+
+    B_i   = [ sum_j V_j (X_j - X_i) (x) grad W(X_ij) ]^-T          (correction, stage correction)
+    F_i   = sum_j V_j (x_j - x_i) (x) B_i grad W(X_ij)              (deformation gradient)
+    E     = (F^T F - I) / 2,   S = lambda tr(E) I + 2 mu E,   P = F S   (Saint Venant-Kirchhoff,
+                                                                     plane strain; stage boundary)
+    dv_i/dt = sum_j V_j / rho0_i (P_i B_i + P_j B_j) grad W(X_ij)    (stage interaction)
+
+with V_j = m_j / rho0_j, lambda = K - 2G/3, mu = G (K = rho0 c0^2 and G from the material). The
+pair force is antisymmetric: momentum is conserved exactly. Rigid rotations give E = 0 and no
+stress. F comes from positions, not from a rate, so the solid needs no ``velocity_gradient``
+and ``jaumann``; disable those, ``artificial_stress`` and the solid-solid pairs of ``momentum``
+for the solids this term moves (configs/elastic_plate_impact_tl.yaml). Neighbour pairs are the
+current ones: a pair of the initial support stretched beyond the current support plus skin is
+lost, so the form is meant for elastic strains (a few per cent), not fracture. The solid's
+``rho`` (continuity) and ``p`` (EOS) still serve the fluid-solid pairs (Eq 12, 31).
+"""
+
+import math
+
+import numba
+from pydantic import Field
+
+from hydrosph.errors import ConfigError
+from hydrosph.fields import TENSOR2, FieldSpec
+from hydrosph.pluginmanager import hookimpl
+from hydrosph.plugins.kernels import cubic_dwdr, wendland_dwdr
+from hydrosph.terms import PairTerm, PlanContext, TermParams
+
+_KERNELS = {"cubic_spline": 0.0, "wendland_c2": 1.0}
+
+
+class TotalLagrangianParams(TermParams):
+    min_determinant: float = Field(
+        1e-3, ge=0.0, le=1.0,
+        description="use the uncorrected reference gradient (B = I) where det B^-1 is below "
+        "this [1] (isolated particles); full support gives 1")
+
+
+@numba.njit(inline="always")
+def _grad0(i, j, f, c):
+    """grad_i W at the initial separation X_i - X_j (zero outside the support)."""
+    dx = f.x0[i, 0] - f.x0[j, 0]
+    dy = f.x0[i, 1] - f.x0[j, 1]
+    r0 = math.sqrt(dx * dx + dy * dy)
+    if r0 == 0.0 or r0 >= c.support:
+        return 0.0, 0.0, dx, dy
+    if c.kernel == 0.0:
+        d = cubic_dwdr(r0, c.h) / r0
+    else:
+        d = wendland_dwdr(r0, c.h) / r0
+    return d * dx, d * dy, dx, dy
+
+
+@numba.njit(inline="always")
+def _correction_pair(i, j, xij, yij, r, w, gx, gy, f, c):
+    g0x, g0y, dx, dy = _grad0(i, j, f, c)
+    v = f.m[j] / f.rho0[j]
+    # A_ab = sum_j V_j (X_j - X_i)_a (grad W)_b
+    return (-dx * g0x * v, -dx * g0y * v, -dy * g0x * v, -dy * g0y * v)
+
+
+@numba.njit(inline="always")
+def _correction_finish(i, s, f, c):
+    det = s[0] * s[3] - s[1] * s[2]
+    if det < c.min_determinant:
+        return (1.0, 0.0, 0.0, 1.0)
+    inv = 1.0 / det
+    return (s[3] * inv, -s[2] * inv, -s[1] * inv, s[0] * inv)   # B = A^-T
+
+
+@numba.njit(inline="always")
+def _stress_pair(i, j, xij, yij, r, w, gx, gy, f, c):
+    g0x, g0y, _, _ = _grad0(i, j, f, c)
+    B = f.B0
+    tx = B[i, 0] * g0x + B[i, 1] * g0y
+    ty = B[i, 2] * g0x + B[i, 3] * g0y
+    v = f.m[j] / f.rho0[j]
+    # F_ab = sum_j V_j (x_j - x_i)_a (B_i grad W)_b; xij = x_i - x_j
+    return (-xij * tx * v, -xij * ty * v, -yij * tx * v, -yij * ty * v, 0.0, 0.0, 0.0, 0.0)
+
+
+@numba.njit(inline="always")
+def _stress_finish(i, s, f, c):
+    f00 = s[0]
+    f01 = s[1]
+    f10 = s[2]
+    f11 = s[3]
+    if f00 == 0.0 and f01 == 0.0 and f10 == 0.0 and f11 == 0.0:  # no solid neighbour
+        f00 = 1.0
+        f11 = 1.0
+    mu = f.G[i]
+    lam = f.rho0[i] * f.c0[i] * f.c0[i] - 2.0 * mu / 3.0
+    e00 = 0.5 * (f00 * f00 + f10 * f10 - 1.0)        # E = (F^T F - I) / 2
+    e01 = 0.5 * (f00 * f01 + f10 * f11)
+    e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
+    tr = lam * (e00 + e11)
+    s00 = tr + 2.0 * mu * e00                        # S = lambda tr(E) I + 2 mu E
+    s01 = 2.0 * mu * e01
+    s11 = tr + 2.0 * mu * e11
+    return (f00, f01, f10, f11,                      # P = F S
+            f00 * s00 + f01 * s01, f00 * s01 + f01 * s11,
+            f10 * s00 + f11 * s01, f10 * s01 + f11 * s11)
+
+
+@numba.njit(inline="always")
+def _force_pair(i, j, xij, yij, r, w, gx, gy, f, c):
+    g0x, g0y, _, _ = _grad0(i, j, f, c)
+    P = f.PK1
+    B = f.B0
+    m00 = (P[i, 0] * B[i, 0] + P[i, 1] * B[i, 2]) + (P[j, 0] * B[j, 0] + P[j, 1] * B[j, 2])
+    m01 = (P[i, 0] * B[i, 1] + P[i, 1] * B[i, 3]) + (P[j, 0] * B[j, 1] + P[j, 1] * B[j, 3])
+    m10 = (P[i, 2] * B[i, 0] + P[i, 3] * B[i, 2]) + (P[j, 2] * B[j, 0] + P[j, 3] * B[j, 2])
+    m11 = (P[i, 2] * B[i, 1] + P[i, 3] * B[i, 3]) + (P[j, 2] * B[j, 1] + P[j, 3] * B[j, 3])
+    k = f.m[j] / f.rho0[j] / f.rho0[i]
+    return (k * (m00 * g0x + m01 * g0y), k * (m10 * g0x + m11 * g0y))
+
+
+class _TotalLagrangianTerm(PairTerm):
+    """What the three total-Lagrangian terms share: solid-solid pairs, reference-kernel constants."""
+
+    gradient = "plain"
+    equations = "TL-SPH (not in the paper)"
+    default_on = ("solid",)
+    default_between = (("solid", "solid"),)
+    Params = TotalLagrangianParams
+
+    @classmethod
+    def constants(cls, params, ctx: PlanContext) -> dict[str, float]:
+        kernel = getattr(ctx.kernel, "type", None)
+        if kernel not in _KERNELS:
+            raise ConfigError(f"terms.total_lagrangian: kernel '{kernel}' is not supported; use "
+                              f"kernel.type {' or '.join(_KERNELS)}")
+        return {"h": ctx.h, "support": ctx.kernel.support * ctx.h, "kernel": _KERNELS[kernel],
+                "min_determinant": params.min_determinant}
+
+
+class TotalLagrangianCorrection(_TotalLagrangianTerm):
+    """Kernel correction B of the initial configuration (total-Lagrangian solid)."""
+
+    name = "total_lagrangian_correction"
+    stage = "correction"
+    reads = ("x0", "m", "rho0")
+    writes = ("B0",)
+    fields = (FieldSpec("B0", "1", "kernel correction matrix of the initial configuration",
+                        TENSOR2),)
+    pair = staticmethod(_correction_pair)
+    finish = staticmethod(_correction_finish)
+
+
+class TotalLagrangianStress(_TotalLagrangianTerm):
+    """Deformation gradient F and first Piola-Kirchhoff stress P (Saint Venant-Kirchhoff)."""
+
+    name = "total_lagrangian_stress"
+    stage = "boundary"
+    reads = ("x", "x0", "B0", "m", "rho0", "c0", "G")
+    writes = ("F", "PK1")
+    fields = (FieldSpec("F", "1", "deformation gradient", TENSOR2),
+              FieldSpec("PK1", "Pa", "first Piola-Kirchhoff stress", TENSOR2))
+    pair = staticmethod(_stress_pair)
+    finish = staticmethod(_stress_finish)
+
+
+class TotalLagrangian(_TotalLagrangianTerm):
+    """Elastic solid force in the initial configuration (total-Lagrangian SPH)."""
+
+    name = "total_lagrangian"
+    stage = "interaction"
+    reads = ("PK1", "B0", "x0", "m", "rho0")
+    accumulates = ("a",)
+    companions = (TotalLagrangianCorrection, TotalLagrangianStress)
+    pair = staticmethod(_force_pair)
+
+
+@hookimpl
+def hydrosph_register_terms(registry):
+    registry.add_term(TotalLagrangian)

@@ -1,0 +1,84 @@
+"""The total-Lagrangian solid (term total_lagrangian, beyond the paper): naive reference, exact
+linear deformations at every particle, no stress under rigid rotation, momentum conservation."""
+
+import numpy as np
+import pytest
+
+import hydrosph
+import naive
+from conftest import DX, H_FACTOR, base_config
+from hydrosph.simulation import Simulation
+
+H = H_FACTOR * DX
+TERMS = {"eos": {}, "continuity": {}, "total_lagrangian": {}}
+
+
+def block(seed, jitter=0.25, n=12):
+    rng = np.random.default_rng(seed)
+    g = np.arange(n) * DX
+    X, Y = np.meshgrid(g, g)
+    x0 = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-jitter, jitter, (n * n, 2)) * DX
+    return x0, rng
+
+
+def deformed(x0, x, rho=None):
+    """A simulation whose bodies start at x0 (the reference), moved to x, rates evaluated."""
+    cfg = hydrosph.load_config(base_config(TERMS))
+    sim = Simulation(cfg, bodies=[hydrosph.Body("b", "solid", x0, rho=rho)])
+    sim.store.arrays["x"][...] = x
+    sim.evaluate()
+    return sim
+
+
+def tensor(A, name):
+    return A[name].reshape(-1, 2, 2)
+
+
+def test_total_lagrangian_matches_naive_reference():
+    x0, rng = block(seed=31)
+    x = x0 + rng.normal(0, 0.03 * DX, x0.shape) + 0.02 * x0 @ np.array([[1.0, 0.3], [-0.2, 0.5]])
+    sim = deformed(x0, x)
+    A = sim.store.arrays
+    B, F, P, a = naive.total_lagrangian(x0, x, A["m"], A["rho0"], A["c0"], A["G"], H)
+    np.testing.assert_allclose(tensor(A, "B0"), B, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(tensor(A, "F"), F, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(tensor(A, "PK1"), P, rtol=1e-9, atol=1e-9 * abs(P).max())
+    np.testing.assert_allclose(A["a"], a, rtol=1e-9, atol=1e-9 * abs(a).max())
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.6])
+def test_linear_deformation_is_exact_at_every_particle(theta):
+    """x = R M X + c: F = R M everywhere, the free surface included (the initial-configuration
+    correction), where the updated-Lagrangian solid has truncated kernels."""
+    x0, _ = block(seed=32)
+    R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    M = np.array([[1.03, 0.02], [-0.01, 0.98]])
+    x = x0 @ (R @ M).T + np.array([0.3, -0.1])
+    sim = deformed(x0, x)
+    np.testing.assert_allclose(tensor(sim.store.arrays, "F"), np.broadcast_to(R @ M, (len(x0), 2, 2)),
+                               atol=1e-12)
+
+
+def test_rigid_motion_has_no_stress_and_total_momentum_is_conserved():
+    x0, rng = block(seed=33)
+    R = np.array([[np.cos(1.1), -np.sin(1.1)], [np.sin(1.1), np.cos(1.1)]])
+    sim = deformed(x0, x0 @ R.T + 0.5)
+    A = sim.store.arrays
+    assert np.abs(A["PK1"]).max() < 1e-9 * 1e6 and np.abs(A["a"]).max() < 1e-6
+    x = x0 + rng.normal(0, 0.05 * DX, x0.shape)
+    A = deformed(x0, x).store.arrays
+    force = A["m"][:, None] * A["a"]
+    assert np.abs(force).max() > 0
+    assert np.abs(force.sum(axis=0)).max() < 1e-12 * np.abs(force).sum()
+
+
+def test_total_lagrangian_needs_a_known_kernel():
+    from hydrosph.errors import ConfigError
+    from hydrosph.plugins.total_lagrangian import TotalLagrangian
+    from hydrosph.terms import PlanContext
+
+    class Odd:
+        type, support = "my_kernel", 2.0
+
+    with pytest.raises(ConfigError, match="kernel 'my_kernel' is not supported"):
+        TotalLagrangian.constants(TotalLagrangian.Params(), PlanContext(DX, H, Odd(), {}, []))
