@@ -100,6 +100,7 @@ class Simulation:
         self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
         for compiled, *_ in (*self.passes, *self.after_step):
             self.timings[f"pass:{compiled.pass_.stage}"] = 0.0
+        self.apply_constraints()  # the initial state obeys the bounds too
 
     # ------------------------------------------------------------------ set-up
     def _geometry(self, bodies) -> CaseGeometry:

@@ -30,14 +30,17 @@ class DensityFloorParams(TermParams):
     pressure: float | None = Field(
         None, ge=-1e9, le=0.0,
         description="pressure at the floor [Pa]: the density never falls below rho0 + "
-        "pressure / c0^2; null = the EOS bound `terms.eos.fluid_min_pressure`")
+        "pressure / c0^2; null = the EOS bound `terms.eos.fluid_min_pressure` (which must be "
+        "set when `eos` is enabled); at most that bound")
 
 
 @numba.njit(inline="always")
 def _particle(i, f, c):
+    rho = f.rho[i]
+    if f.phase[i] != 0:  # fluids only (the EOS bounds only their pressure), whatever `on` says
+        return (rho,)
     c0 = f.c0[i]
     floor = f.rho0[i] + c.pressure / (c0 * c0)
-    rho = f.rho[i]
     return (rho if rho > floor else floor,)
 
 
@@ -47,7 +50,7 @@ class DensityFloor(ParticleTerm):
     name = "density_floor"
     stage = "constraint"
     equations = "bound of Eq 8 / Eq 11"
-    reads = ("rho", "rho0", "c0")
+    reads = ("rho", "rho0", "c0", "phase")
     constrains = ("rho",)
     default_on = ("fluid",)
     Params = DensityFloorParams
@@ -55,15 +58,25 @@ class DensityFloor(ParticleTerm):
 
     @classmethod
     def constants(cls, params, ctx: PlanContext):
+        eos = ctx.terms.get("eos")
+        bound = getattr(eos, "fluid_min_pressure", None) if eos is not None else None
         p = params.pressure
+        if eos is not None and bound is None:
+            raise ConfigError(
+                "terms.density_floor: terms.eos.fluid_min_pressure is null (the water takes "
+                "tension, so no density is pressure-free); set terms.eos.fluid_min_pressure "
+                "(e.g. 0) or disable terms.density_floor")
         if p is None:
-            eos = ctx.terms.get("eos")
-            p = getattr(eos, "fluid_min_pressure", None) if eos is not None else None
-            if p is None:
+            if bound is None:
                 raise ConfigError(
-                    "terms.density_floor.pressure: not set and terms.eos.fluid_min_pressure is "
-                    "null (the water takes tension, so no density is pressure-free); set "
-                    "terms.eos.fluid_min_pressure (e.g. 0) or terms.density_floor.pressure")
+                    "terms.density_floor.pressure: required when no `eos` term is enabled (the "
+                    "pressure at which your equation of state stops falling)")
+            p = bound
+        elif bound is not None and p > bound:
+            raise ConfigError(
+                f"terms.density_floor.pressure = {p:g} Pa is above terms.eos.fluid_min_pressure "
+                f"= {bound:g} Pa: the floor would change particles whose pressure is not at its "
+                f"bound; use a value <= {bound:g} or leave it null")
         return {"pressure": float(p)}
 
 

@@ -18,10 +18,14 @@ with V_j = m_j / rho0_j, lambda = K - 2G/3, mu = G (K = rho0 c0^2 and G from the
 pair force is antisymmetric: momentum is conserved exactly. Rigid rotations give E = 0 and no
 stress. F comes from positions, not from a rate, so the solid needs no ``velocity_gradient``
 and ``jaumann``; disable those, ``artificial_stress`` and the solid-solid pairs of ``momentum``
-for the solids this term moves (configs/elastic_plate_impact_tl.yaml). Neighbour pairs are the
-current ones: a pair of the initial support stretched beyond the current support plus skin is
-lost, so the form is meant for elastic strains (a few per cent), not fracture. The solid's
-``rho`` (continuity) and ``p`` (EOS) still serve the fluid-solid pairs (Eq 12, 31).
+for the solids this term moves (configs/elastic_plate_impact_tl.yaml). Only particles of the
+same body interact through it: contact between solid bodies needs ``repulsion`` (or the
+solid-solid pairs of ``momentum``). The sums run over the current neighbour pairs (B is
+recomputed each evaluation from x0, at the cost of a few operations per solid pair): a pair of
+the initial support whose current distance exceeds the support 2h drops out of B, F and the
+force together - on a regular lattice with h = 1.3 dx from about 16 % strain on - so the form is
+meant for elastic strains, not fracture. The solid's ``rho`` (continuity) and ``p`` (EOS) still
+serve the fluid-solid pairs (Eq 12, 31).
 """
 
 import math
@@ -41,17 +45,18 @@ _KERNELS = {"cubic_spline": 0.0, "wendland_c2": 1.0}
 class TotalLagrangianParams(TermParams):
     min_determinant: float = Field(
         1e-3, ge=0.0, le=1.0,
-        description="use the uncorrected reference gradient (B = I) where det B^-1 is below "
-        "this [1] (isolated particles); full support gives 1")
+        description="a particle whose det B^-1 is below this [1] (nearly isolated) carries no "
+        "stress (B = 0, F = I); full support gives 1")
 
 
 @numba.njit(inline="always")
 def _grad0(i, j, f, c):
-    """grad_i W at the initial separation X_i - X_j (zero outside the support)."""
+    """grad_i W at the initial separation X_i - X_j; zero outside the support and between
+    different bodies (two solids that start side by side are not glued together)."""
     dx = f.x0[i, 0] - f.x0[j, 0]
     dy = f.x0[i, 1] - f.x0[j, 1]
     r0 = math.sqrt(dx * dx + dy * dy)
-    if r0 == 0.0 or r0 >= c.support:
+    if r0 == 0.0 or r0 >= c.support or f.group[i] != f.group[j]:
         return 0.0, 0.0, dx, dy
     if c.kernel == 0.0:
         d = cubic_dwdr(r0, c.h) / r0
@@ -71,8 +76,8 @@ def _correction_pair(i, j, xij, yij, r, w, gx, gy, f, c):
 @numba.njit(inline="always")
 def _correction_finish(i, s, f, c):
     det = s[0] * s[3] - s[1] * s[2]
-    if det < c.min_determinant:
-        return (1.0, 0.0, 0.0, 1.0)
+    if det < c.min_determinant:  # (nearly) isolated: B = 0, so F = I and the particle has no
+        return (0.0, 0.0, 0.0, 0.0)  # stress (an uncorrected F would be rank-deficient)
     inv = 1.0 / det
     return (s[3] * inv, -s[2] * inv, -s[1] * inv, s[0] * inv)   # B = A^-T
 
@@ -148,7 +153,7 @@ class TotalLagrangianCorrection(_TotalLagrangianTerm):
 
     name = "total_lagrangian_correction"
     stage = "correction"
-    reads = ("x0", "m", "rho0")
+    reads = ("x0", "m", "rho0", "group")
     writes = ("B0",)
     fields = (FieldSpec("B0", "1", "kernel correction matrix of the initial configuration",
                         TENSOR2),)
@@ -161,7 +166,7 @@ class TotalLagrangianStress(_TotalLagrangianTerm):
 
     name = "total_lagrangian_stress"
     stage = "boundary"
-    reads = ("x", "x0", "B0", "m", "rho0", "c0", "G")
+    reads = ("x", "x0", "B0", "m", "rho0", "c0", "G", "group")
     writes = ("F", "PK1")
     fields = (FieldSpec("F", "1", "deformation gradient", TENSOR2),
               FieldSpec("PK1", "Pa", "first Piola-Kirchhoff stress", TENSOR2))
@@ -174,7 +179,7 @@ class TotalLagrangian(_TotalLagrangianTerm):
 
     name = "total_lagrangian"
     stage = "interaction"
-    reads = ("PK1", "B0", "x0", "m", "rho0")
+    reads = ("PK1", "B0", "x0", "m", "rho0", "group")
     accumulates = ("a",)
     companions = (TotalLagrangianCorrection, TotalLagrangianStress)
     pair = staticmethod(_force_pair)

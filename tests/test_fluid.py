@@ -191,6 +191,8 @@ def test_density_floor_bounds_only_the_fluid_after_a_step():
         {"eos": {"fluid_min_pressure": -200.0}, "density_floor": {}}, materials=MATERIALS))
     sim = Simulation(cfg, bodies=bodies)
     A = sim.store.arrays
+    assert A["rho"][fluid].min() >= 1000.0 - 200.0 / 40.0**2     # applied at set-up too
+    A["rho"][...] = rho
     before = A["rho"].copy()
     assert (before[fluid] < 1000.0 - 200.0 / 40.0**2).any() and (before[~fluid] < 1100.0).any()
     sim.evaluate()
@@ -230,10 +232,30 @@ def test_density_floor_needs_a_pressure_bound():
     from hydrosph.errors import ConfigError
 
     bodies, *_ = split("rubber", seed=20)
-    cfg = hydrosph.load_config(base_config({"eos": {}, "density_floor": {}}, materials=MATERIALS))
-    with pytest.raises(ConfigError, match="terms.density_floor.pressure: not set and "
-                                          "terms.eos.fluid_min_pressure is null"):
-        Simulation(cfg, bodies=bodies)
-    cfg = hydrosph.load_config(base_config({"eos": {}, "density_floor": {"pressure": 0.0}},
-                                           materials=MATERIALS))
-    Simulation(cfg, bodies=bodies, compile=False)
+
+    def sim(terms):
+        cfg = hydrosph.load_config(base_config(terms, materials=MATERIALS))
+        return Simulation(cfg, bodies=bodies, compile=False)
+
+    for terms, msg in (
+            ({"eos": {}, "density_floor": {}}, "terms.eos.fluid_min_pressure is null"),
+            ({"eos": {}, "density_floor": {"pressure": 0.0}}, "fluid_min_pressure is null"),
+            ({"eos": {"fluid_min_pressure": -100.0}, "density_floor": {"pressure": 0.0}},
+             "pressure = 0 Pa is above terms.eos.fluid_min_pressure = -100 Pa"),
+            ({"density_floor": {}}, "required when no `eos` term is enabled")):
+        with pytest.raises(ConfigError, match=msg):
+            sim(terms)
+    sim({"eos": {"fluid_min_pressure": 0.0}, "density_floor": {"pressure": -50.0}})
+
+
+def test_density_floor_never_touches_solids_even_when_asked():
+    bodies, x, v, rho, tau, nw = split("rubber", seed=21)
+    cfg = hydrosph.load_config(base_config(
+        {"eos": {"fluid_min_pressure": 0.0}, "density_floor": {"on": ["water", "rubber"]}},
+        materials=MATERIALS))
+    sim = Simulation(cfg, bodies=bodies)
+    A = sim.store.arrays
+    A["rho"][...] = rho
+    sim.apply_constraints()
+    np.testing.assert_array_equal(A["rho"][nw:], rho[nw:])
+    np.testing.assert_array_equal(A["rho"][:nw], np.maximum(rho[:nw], 1000.0))

@@ -82,3 +82,44 @@ def test_total_lagrangian_needs_a_known_kernel():
 
     with pytest.raises(ConfigError, match="kernel 'my_kernel' is not supported"):
         TotalLagrangian.constants(TotalLagrangian.Params(), PlanContext(DX, H, Odd(), {}, []))
+
+
+def test_uniform_deformation_gives_the_saint_venant_kirchhoff_stress():
+    """P = F S(E) with the material's lambda = K - 2G/3 and mu = G, at every particle."""
+    x0, _ = block(seed=34)
+    M = np.array([[1.02, 0.01], [0.015, 0.97]])
+    A = deformed(x0, x0 @ M.T).store.arrays
+    K, G = A["rho0"][0] * A["c0"][0] ** 2, A["G"][0]
+    E = 0.5 * (M.T @ M - np.eye(2))
+    P = M @ ((K - 2 * G / 3) * np.trace(E) * np.eye(2) + 2 * G * E)
+    np.testing.assert_allclose(tensor(A, "PK1"), np.broadcast_to(P, (len(x0), 2, 2)),
+                               rtol=1e-9, atol=1e-9 * abs(P).max())
+
+
+def test_force_is_minus_the_gradient_of_the_strain_energy():
+    """m_i a_i = -dU/dx_i with U = sum_i V_i W(E_i) (SVK energy density), by finite differences:
+    checks the sign and the P_i B_i + P_j B_j form against physics, not against itself."""
+    x0, rng = block(seed=35, n=8)
+    x = x0 + rng.normal(0, 0.02 * DX, x0.shape)
+    sim = deformed(x0, x)
+    A = sim.store.arrays
+    K, G, V = A["rho0"][0] * A["c0"][0] ** 2, A["G"][0], A["m"] / A["rho0"]
+    lam = K - 2 * G / 3
+
+    def energy(xx):
+        A["x"][...] = xx
+        sim.evaluate()
+        F = tensor(A, "F")
+        E = 0.5 * (np.einsum("iba,ibc->iac", F, F) - np.eye(2))
+        tr = np.trace(E, axis1=1, axis2=2)
+        return float((V * (0.5 * lam * tr**2 + G * (E**2).sum(axis=(1, 2)))).sum())
+
+    force = A["m"][:, None] * A["a"].copy()
+    eps = 1e-6 * DX
+    for k in (0, 27, 63):
+        for d in (0, 1):
+            xp, xm = x.copy(), x.copy()
+            xp[k, d] += eps
+            xm[k, d] -= eps
+            fd = -(energy(xp) - energy(xm)) / (2 * eps)
+            assert fd == pytest.approx(force[k, d], rel=1e-5, abs=1e-8 * np.abs(force).max())
