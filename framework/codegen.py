@@ -29,7 +29,7 @@ import numpy as np
 
 from .scheduler import Pass, Plan
 
-CODEGEN_VERSION = "2"
+CODEGEN_VERSION = "3"  # 3: row flags are row{k} (r2 was also the squared distance)
 
 
 def cache_dir() -> Path:
@@ -77,7 +77,14 @@ def _store(spec, name: str, k: int, value: str, op: str) -> str:
 def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                          const_names: list[list[str]],
                          rows: list[bool] | None = None) -> tuple[str, dict]:
-    """Source of the driver for one pass, and the globals it imports (name -> object)."""
+    """Source of the driver for one pass, and the globals it imports (name -> object).
+
+    Names of the generated locals: per term k ``c{k}`` (constants), ``m{k}``/``rm{k}``/``row{k}``
+    (pair mask, row mask, row flag), ``t{k}`` (body result), ``s{k}_{c}`` (own sums), ``u{k}``
+    (finish result); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``kk, j, xij, yij, r2,
+    r, w, dw, gx, gy, cx, cy, sx, sy, gi, gj``. No per-term pattern may match a loop local
+    (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared distance).
+    """
     fields = plan.fields
     rows = list(rows) if rows is not None else [False] * len(p.terms)
     src = _Src()
@@ -141,9 +148,9 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
     if p.kind == "pair":
         for k in range(len(p.terms)):
             if rows[k]:
-                src(2, f"r{k} = rm{k}[gi] != 0")
+                src(2, f"row{k} = rm{k}[gi] != 0")
         if all(rows):  # every term restricted to some rows: skip the others entirely
-            src(2, f"if not ({' or '.join(f'r{k}' for k in range(len(p.terms)))}):")
+            src(2, f"if not ({' or '.join(f'row{k}' for k in range(len(p.terms)))}):")
             src(3, "continue")
         src(2, "xi = x[i, 0]")
         src(2, "yi = x[i, 1]")
@@ -183,7 +190,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
             src(3, "gj = g[j]")
         for k, t in enumerate(p.terms):
             ind = 3
-            cond = ([f"r{k}"] if rows[k] else []) + ([f"m{k}[gi, gj] != 0"] if masks[k] else [])
+            cond = ([f"row{k}"] if rows[k] else []) + ([f"m{k}[gi, gj] != 0"] if masks[k] else [])
             if cond:
                 src(3, f"if {' and '.join(cond)}:")
                 ind = 4
@@ -203,7 +210,7 @@ def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
                 continue
             ind = 2
             if rows[k]:
-                src(2, f"if r{k}:")
+                src(2, f"if row{k}:")
                 ind = 3
             if t.cls.finish is not None:
                 src(ind, f"u{k} = _f{k}(i, ({', '.join(own[k])},), f, c{k})")

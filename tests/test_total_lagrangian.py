@@ -123,3 +123,34 @@ def test_force_is_minus_the_gradient_of_the_strain_energy():
             xm[k, d] -= eps
             fd = -(energy(xp) - energy(xm)) / (2 * eps)
             assert fd == pytest.approx(force[k, d], rel=1e-5, abs=1e-8 * np.abs(force).max())
+
+
+def test_third_term_of_a_pass_keeps_its_row_restriction():
+    """Regression: with strain_rate, total_lagrangian_stress and wall_pressure in one boundary
+    pass, the third term's row flag was overwritten by the squared distance inside the neighbour
+    loop, so wall_pressure also wrote p on the water."""
+    rng = np.random.default_rng(36)
+    g = np.arange(10) * DX
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()]) + rng.uniform(-0.2, 0.2, (100, 2)) * DX
+    layer = np.digitize(x[:, 1], [2.5 * DX, 5.5 * DX])      # 0 wall, 1 solid, 2 water
+    rho = 1000.0 * (1 + 0.02 * rng.uniform(-1, 1, 100))
+    materials = {"water": {"type": "fluid", "density": 1000.0, "sound_speed": 40.0,
+                           "viscosity": 1e-3},
+                 "wall": {"type": "wall", "density": 1000.0, "sound_speed": 40.0},
+                 "rubber": {"type": "elastic_solid", "density": 1000.0, "sound_speed": 60.0,
+                            "shear_modulus": 1e6}}
+    bodies = [hydrosph.Body("w", "water", x[layer == 2], rho=rho[layer == 2]),
+              hydrosph.Body("s", "rubber", x[layer == 1]),
+              hydrosph.Body("t", "wall", x[layer == 0], fixed=np.ones((layer == 0).sum(), bool))]
+    cfg = hydrosph.load_config(base_config(
+        {"eos": {}, "viscosity": {}, "wall_pressure": {}, "total_lagrangian": {}},
+        materials=materials))
+    sim = Simulation(cfg, bodies=bodies)
+    boundary = [c.pass_ for c, *_ in sim.passes if c.pass_.stage == "boundary"][0]
+    assert [t.name for t in boundary.terms][2] == "wall_pressure"
+    sim.evaluate()
+    A = sim.store.arrays
+    water = A["phase"] == 0
+    np.testing.assert_array_equal(A["p"][water], 40.0**2 * (A["rho"][water] - 1000.0))
+    assert np.all(A["wall_weight"][water] == 0.0)
