@@ -255,7 +255,7 @@ NOTES = """## Behaviour notes (not visible in the schema)
 
 * **Fixed step** (`time.dt` set): the run makes `ceil(t_end / dt)` steps and the time after
   step k is exactly `k * dt`, so the last time is `t_end` rounded up to a whole step. A
-  warning is printed once at start when `dt` exceeds the acoustic limit `h / (c0 + |v|max)`
+  warning is printed once at start when `dt` exceeds the acoustic limit `h / (c + |v|max)` (c: c0, or the P-wave speed in solids)
   (the CFL bound with `cfl = 1`); `cfl` itself does not change a fixed `dt`.
 * **Adaptive step** (`time.dt: null`): every step takes
   `dt = cfl * min(h / (c0max + |v|max), sqrt(h / |a|max))`, clipped so the run ends at

@@ -52,7 +52,8 @@ class TimeConfig(Strict):
     dt: float | None = Field(None, gt=0, le=10.0,
                              description="fixed time step [s]; null = adaptive (CFL) step")
     cfl: float = Field(0.25, gt=0, le=1.0,
-                       description="Courant number: dt <= cfl * h / (c0 + |v|max) and "
+                       description="Courant number: dt <= cfl * h / (c + |v|max) (c: c0, or the P-wave "
+                       "speed in solids) and "
                        "dt <= cfl * sqrt(h / |a|max); sets dt when dt is null, else only warns [1]")
     t_end: float = Field(gt=0, le=1e6, description="simulated end time [s]")
     integrator: str = Field("leapfrog", description="time integrator (see `hydrosph plugins`)")

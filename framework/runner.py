@@ -82,7 +82,7 @@ def run_simulation(config, out=None, bodies=None, overwrite=False, progress=None
     if tc.dt is not None:
         limit = sim.stable_dt()
         if tc.dt > limit / tc.cfl:
-            print(f"warning: time.dt = {tc.dt:g} s exceeds the acoustic limit h/(c0+|v|) = "
+            print(f"warning: time.dt = {tc.dt:g} s exceeds the acoustic limit h/(c+|v|) = "
                   f"{limit / tc.cfl:.3g} s; the run will likely be unstable", file=sys.stderr)
     writer = OutputWriter(path, sim, __version__,
                           f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})")

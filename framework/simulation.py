@@ -314,10 +314,15 @@ class Simulation:
             self.timings["neighbours"] += _time.perf_counter() - t0
 
     def stable_dt(self) -> float:
-        """CFL limit: cfl * min(h / (c0 + |v|max), sqrt(h / |a|max))."""
+        """CFL limit: cfl * min(h / (c + |v|max), sqrt(h / |a|max)), c the fastest signal speed:
+        c0 = sqrt(K / rho0), or in a solid with shear modulus G the P-wave speed
+        sqrt(c0^2 + 4G / (3 rho0)) (1.74 c0 for the elastic plate)."""
         A = self.store.arrays
         vmax = float(np.sqrt((A["v"] ** 2).sum(axis=1).max()))
-        cmax = float(A["c0"].max())
+        c2 = A["c0"] ** 2
+        if "G" in A:
+            c2 = c2 + 4.0 * A["G"] / (3.0 * A["rho0"])
+        cmax = float(np.sqrt(c2.max()))
         dt = self.h / max(cmax + vmax, 1e-300)
         if self.rates_current:
             amax = float(np.sqrt((A["a"] ** 2).sum(axis=1).max()))
