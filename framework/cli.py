@@ -60,28 +60,42 @@ def cmd_compare(args) -> int:
     from .errors import InputError
     from .validation import compare, plot
 
-    run = Path(args.run)
-    if not run.exists():
-        raise InputError(f"{run}: no such file (a netCDF output of `hydrosph run`)")
+    runs = [Path(r) for r in args.run]
+    for run in runs:
+        if not run.exists():
+            raise InputError(f"{run}: no such file (a netCDF output of `hydrosph run`)")
+    if args.label is not None and len(args.label) != len(runs):
+        raise InputError(f"--label: {len(args.label)} labels for {len(runs)} runs; give one "
+                         f"per run, in the same order")
     for out in (args.plot, args.table):
         if out and Path(out).exists() and not args.overwrite:
             raise InputError(f"{out} already exists; choose another path or pass --overwrite")
     import xarray as xr
 
+    datasets = []
     try:
-        ds = xr.open_dataset(run)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
-    with ds:
-        table, _ = compare(ds, args.reference)
-        info = (f"{ds.attrs.get('title', '')}\nrun: {run} (dx = {float(ds.attrs['dx']):g} m, "
-                f"{ds.sizes['particle']} particles, t = {float(ds.probe_time.values[-1]):.3f} s, "
-                f"status {ds.attrs.get('status')}, wall time {float(ds.attrs.get('wall_time_s', 0)):.0f} s)")
-        print(info + "\n\n" + table)
+        for run in runs:
+            try:
+                datasets.append(xr.open_dataset(run))
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
+        texts = []
+        for k, (run, ds) in enumerate(zip(runs, datasets)):
+            table, _ = compare(ds, args.reference)
+            head = f"{args.label[k]}: " if args.label else ""
+            info = (f"{head}{ds.attrs.get('title', '')}\nrun: {run} (dx = "
+                    f"{float(ds.attrs['dx']):g} m, {ds.sizes['particle']} particles, t = "
+                    f"{float(ds.probe_time.values[-1]):.3f} s, status {ds.attrs.get('status')}, "
+                    f"wall time {float(ds.attrs.get('wall_time_s', 0)):.0f} s)")
+            texts.append(info + "\n\n" + table)
+        print("\n\n".join(texts))
         if args.table:
-            Path(args.table).write_text(info + "\n\n" + table + "\n")
+            Path(args.table).write_text("\n\n".join(texts) + "\n")
         if args.plot:
-            print(f"figure: {plot(ds, args.plot, args.reference)}")
+            print(f"figure: {plot(datasets, args.plot, args.reference, args.label)}")
+    finally:
+        for ds in datasets:
+            ds.close()
     return EXIT_OK
 
 
@@ -149,7 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
     with_config(sub.add_parser("plan", help="print the execution plan")).set_defaults(func=cmd_plan)
     c = sub.add_parser("compare", help="compare a run's probes with the reference data "
                        "(elastic_gate, elastic_plate): peak, time of peak, RMS; plot")
-    c.add_argument("run", help="netCDF output of `hydrosph run`")
+    c.add_argument("run", nargs="+", help="netCDF output(s) of `hydrosph run` (several runs of "
+                   "one case: a table each, one figure with all of them)")
+    c.add_argument("--label", nargs="+", help="a legend label per run (default: its dx)")
     c.add_argument("--reference", help="folder of the reference CSVs (default: "
                    "$HYDROSPH_REFERENCE, ../shared/reference, docs/validation/reference)")
     c.add_argument("--plot", metavar="PNG", help="write a figure like the paper's Fig 7 / Fig 11")

@@ -162,21 +162,32 @@ def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
     return "\n".join(lines), rows
 
 
-def plot(ds, out: str | Path, ref_dir=None) -> Path:
-    """A figure like the paper's Fig 7 (gate: dx and dy) or Fig 11 (plate: dx)."""
+def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> Path:
+    """A figure like the paper's Fig 7 (gate: dx and dy) or Fig 11 (plate: dx).
+
+    ``ds`` is one run or a list of runs of the same case (an ablation: each is drawn over the
+    references, the first in black, labelled by ``labels`` or by its resolution)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    case = case_type(ds)
+    runs = list(ds) if isinstance(ds, (list, tuple)) else [ds]
+    case = case_type(runs[0])
+    for other in runs[1:]:
+        if case_type(other) != case:
+            raise InputError(f"cannot draw runs of different cases in one figure: "
+                             f"{case} and {case_type(other)}")
+    if labels is None:
+        labels = [f"hydrosph (dx = {1e3 * float(r.attrs['dx']):g} mm)" for r in runs]
     refs = references(case, reference_dir(ref_dir))
-    t, run = run_series(ds, case)
     comps = list(refs)
-    gauges = list(ds.gauge.values) if "gauge_level" in ds and ds.sizes.get("gauge") else []
+    first = runs[0]
+    gauges = list(first.gauge.values) if "gauge_level" in first and first.sizes.get("gauge") else []
     ncol = len(comps) + bool(gauges)
     fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4), squeeze=False)
-    res = f"dx = {1e3 * float(ds.attrs['dx']):g} mm"
+    styles = [("k", "-")] + [(c, "--") for c in ("tab:purple", "tab:brown", "tab:olive",
+                                                 "tab:cyan", "tab:pink")] * 4
     for ax, comp in zip(axes[0], comps):
         for s in refs[comp]:
             if s.target:
@@ -184,22 +195,29 @@ def plot(ds, out: str | Path, ref_dir=None) -> Path:
                         label=s.label)
             else:
                 ax.plot(s.t, 1e3 * s.y, lw=0.9, alpha=0.7, label=s.label)
-        ax.plot(t, 1e3 * run[comp], "k-", lw=2, label=f"hydrosph ({res})")
+        for r, label, (color, ls) in zip(runs, labels, styles):
+            t, run = run_series(r, case)
+            ax.plot(t, 1e3 * run[comp], color=color, ls=ls, lw=2, label=label)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{comp} of {PROBES[case]} [mm]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     if gauges:  # like the paper's Fig 8 (no public reference data: SOURCES.md)
         ax = axes[0][-1]
-        for g in gauges:
-            x = float(ds.gauge_x.sel(gauge=g))
-            ax.plot(ds.probe_time.values, 1e3 * ds.gauge_level.sel(gauge=g).values,
-                    label=f"gauge {g} (x = {1e3 * x:g} mm)")
+        for r, label, (color, ls) in zip(runs, labels, styles):
+            for g in gauges:
+                if "gauge_level" not in r or g not in r.gauge.values:
+                    continue
+                x = float(r.gauge_x.sel(gauge=g))
+                ax.plot(r.probe_time.values, 1e3 * r.gauge_level.sel(gauge=g).values,
+                        ls=ls, color=None if len(runs) == 1 else color,
+                        label=f"gauge {g} (x = {1e3 * x:g} mm)"
+                        + ("" if len(runs) == 1 else f", {label}"))
         ax.set_xlabel("t [s]")
         ax.set_ylabel("water level [mm]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(ds.attrs.get("title", ""), fontsize=9)
+    fig.suptitle(first.attrs.get("title", ""), fontsize=9)
     fig.tight_layout()
     out = Path(out)
     fig.savefig(out, dpi=130)

@@ -153,6 +153,20 @@ def test_compare_prints_the_table_and_writes_table_and_plot(gate, tmp_path, caps
     assert "already exists" in capsys.readouterr().err
 
 
+def test_compare_overlays_several_runs_with_labels(gate, tmp_path, capsys):
+    """An ablation: several runs of one case, one table each, one figure, one label per run."""
+    pytest.importorskip("matplotlib")
+    path = Path(gate.encoding["source"])
+    png = tmp_path / "both.png"
+    assert _cli("compare", path, path, "--label", "kgc on", "kgc off", "--plot", png) == 0
+    out = capsys.readouterr().out
+    assert out.count("| dx | experiment (Antoci 2007), digitisation A |") == 2
+    assert out.startswith("kgc on: ") and "\nkgc off: " in out
+    assert png.stat().st_size > 10_000
+    assert _cli("compare", path, path, "--label", "only one") == 2
+    assert "--label: 1 labels for 2 runs" in capsys.readouterr().err
+
+
 def test_compare_refuses_what_it_cannot_compare(tank, tmp_path, capsys):
     assert _cli("compare", tmp_path / "missing.nc") == 2
     assert "no such file" in capsys.readouterr().err
