@@ -155,14 +155,19 @@ def test_compare_prints_the_table_and_writes_table_and_plot(gate, tmp_path, caps
 
 def test_compare_overlays_several_runs_with_labels(gate, tmp_path, capsys):
     """An ablation: several runs of one case, one table each, one figure, one label per run."""
-    pytest.importorskip("matplotlib")
     path = Path(gate.encoding["source"])
-    png = tmp_path / "both.png"
-    assert _cli("compare", path, path, "--label", "kgc on", "kgc off", "--plot", png) == 0
+    assert _cli("compare", path, path, "--label", "kgc on", "kgc off") == 0
     out = capsys.readouterr().out
     assert out.count("| dx | experiment (Antoci 2007), digitisation A |") == 2
     assert out.startswith("kgc on: ") and "\nkgc off: " in out
-    assert png.stat().st_size > 10_000
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        png = tmp_path / "both.png"
+        assert _cli("compare", path, path, "--label", "a", "b", "--plot", png) == 0
+        assert png.stat().st_size > 10_000
     assert _cli("compare", path, path, "--label", "only one") == 2
     assert "--label: 1 labels for 2 runs" in capsys.readouterr().err
 
