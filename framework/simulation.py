@@ -54,6 +54,15 @@ class Simulation:
             if ph not in PHASES:
                 raise PluginError(f"material '{m}': phase {ph!r} is not one of {', '.join(PHASES)}")
         self._fill_particles()
+        # material constants, fixed for the run: the largest c0 (blow-up check, every step) and
+        # the fastest signal speed (CFL limit): c0, or in a solid with shear modulus G the
+        # P-wave speed sqrt(c0^2 + 4G / (3 rho0))
+        A = self.store.arrays
+        self.c0_max = float(A["c0"].max())
+        c2 = A["c0"] ** 2
+        if "G" in A:
+            c2 = c2 + 4.0 * A["G"] / (3.0 * A["rho0"])
+        self.signal_speed_max = float(np.sqrt(c2.max()))
 
         self.plan = build_plan(config.enabled_terms(), registry)
         ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names,
@@ -319,11 +328,7 @@ class Simulation:
         sqrt(c0^2 + 4G / (3 rho0)) (1.74 c0 for the elastic plate)."""
         A = self.store.arrays
         vmax = float(np.sqrt((A["v"] ** 2).sum(axis=1).max()))
-        c2 = A["c0"] ** 2
-        if "G" in A:
-            c2 = c2 + 4.0 * A["G"] / (3.0 * A["rho0"])
-        cmax = float(np.sqrt(c2.max()))
-        dt = self.h / max(cmax + vmax, 1e-300)
+        dt = self.h / max(self.signal_speed_max + vmax, 1e-300)
         if self.rates_current:
             amax = float(np.sqrt((A["a"] ** 2).sum(axis=1).max()))
             if amax > 0:
@@ -369,7 +374,7 @@ class Simulation:
         A = self.store.arrays
         v2 = np.einsum("ij,ij->i", A["v"], A["v"])
         k = int(np.argmax(v2))
-        cmax = float(A["c0"].max())
+        cmax = self.c0_max
         if v2[k] > cmax * cmax:
             g = int(A["group"][k])
             x, y = A["x"][k]
