@@ -36,7 +36,7 @@ from pydantic import Field
 from hydrosph.errors import ConfigError
 from hydrosph.fields import TENSOR2, FieldSpec
 from hydrosph.pluginmanager import hookimpl
-from hydrosph.plugins.kernels import cubic_dwdr, wendland_dwdr
+from hydrosph.plugins.kernels import cubic_dwdr, cubic_w, wendland_dwdr, wendland_w
 from hydrosph.terms import PairTerm, PlanContext, TermParams
 
 _KERNELS = {"cubic_spline": 0.0, "wendland_c2": 1.0}
@@ -47,6 +47,14 @@ class TotalLagrangianParams(TermParams):
         1e-3, ge=0.0, le=1.0,
         description="a particle whose det B^-1 is below this [1] (nearly isolated) carries no "
         "stress (B = 0, F = I); full support gives 1")
+    hourglass: float = Field(
+        15.0, ge=0.0, le=100.0,
+        description="hourglass control coefficient alpha [1] (Ganzenmueller 2015): a pair force "
+        "E alpha/2 V_i V_j W(X_ij)/|X_ij|^2 against the part of the pair's separation that the "
+        "deformation gradients F_i, F_j do not explain (zero for every affine motion); 0 = off. "
+        "The default 15 puts the free-free bending frequency of the paper's plate within 1 % of "
+        "the continuum at 6 and 12 particles across (cubic spline, h = 1.3 dx; "
+        "docs/validation.md)")
 
 
 @numba.njit(inline="always")
@@ -126,7 +134,37 @@ def _force_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     m10 = (P[i, 2] * B[i, 0] + P[i, 3] * B[i, 2]) + (P[j, 2] * B[j, 0] + P[j, 3] * B[j, 2])
     m11 = (P[i, 2] * B[i, 1] + P[i, 3] * B[i, 3]) + (P[j, 2] * B[j, 1] + P[j, 3] * B[j, 3])
     k = f.m[j] / f.rho0[j] / f.rho0[i]
-    return (k * (m00 * g0x + m01 * g0y), k * (m10 * g0x + m11 * g0y))
+    ax = k * (m00 * g0x + m01 * g0y)
+    ay = k * (m10 * g0x + m11 * g0y)
+    if c.hourglass > 0.0 and (g0x != 0.0 or g0y != 0.0) and r > 0.0:
+        ax, ay = _hourglass(i, j, xij, yij, r, ax, ay, k, f, c)
+    return (ax, ay)
+
+
+@numba.njit(inline="always")
+def _hourglass(i, j, xij, yij, r, ax, ay, k, f, c):
+    """Hourglass control of Ganzenmueller (2015): the deformation gradients predict the pair's
+    separation x_i - x_j = F (X_i - X_j); a spring along the current separation acts on the
+    misfit s = ((F_i + F_j) X_ij - 2 x_ij) . x_ij / r, seen from both ends. Zero for affine
+    motion (F exact), antisymmetric in i, j (momentum conserved)."""
+    dx = f.x0[i, 0] - f.x0[j, 0]
+    dy = f.x0[i, 1] - f.x0[j, 1]
+    r02 = dx * dx + dy * dy
+    Fi = f.F
+    px = (Fi[i, 0] + Fi[j, 0]) * dx + (Fi[i, 1] + Fi[j, 1]) * dy - 2.0 * xij
+    py = (Fi[i, 2] + Fi[j, 2]) * dx + (Fi[i, 3] + Fi[j, 3]) * dy - 2.0 * yij
+    s = (px * xij + py * yij) / r
+    if c.kernel == 0.0:
+        w = cubic_w(math.sqrt(r02), c.h)
+    else:
+        w = wendland_w(math.sqrt(r02), c.h)
+    # Young's modulus E = 9KG / (3K + G) of each particle (K = rho0 c0^2), mean of the pair
+    ki = f.rho0[i] * f.c0[i] * f.c0[i]
+    kj = f.rho0[j] * f.c0[j] * f.c0[j]
+    e = 0.5 * (9.0 * ki * f.G[i] / (3.0 * ki + f.G[i]) + 9.0 * kj * f.G[j] / (3.0 * kj + f.G[j]))
+    # a_i = f_i / m_i = alpha/2 E V_j / rho0_i W / |X|^2 s x_ij / r; k = V_j / rho0_i
+    g = 0.5 * c.hourglass * e * k * w / r02 * s / r
+    return ax + g * xij, ay + g * yij
 
 
 class _TotalLagrangianTerm(PairTerm):
@@ -145,7 +183,7 @@ class _TotalLagrangianTerm(PairTerm):
             raise ConfigError(f"terms.total_lagrangian: kernel '{kernel}' is not supported; use "
                               f"kernel.type {' or '.join(_KERNELS)}")
         return {"h": ctx.h, "support": ctx.kernel.support * ctx.h, "kernel": _KERNELS[kernel],
-                "min_determinant": params.min_determinant}
+                "min_determinant": params.min_determinant, "hourglass": params.hourglass}
 
 
 class TotalLagrangianCorrection(_TotalLagrangianTerm):
@@ -179,7 +217,7 @@ class TotalLagrangian(_TotalLagrangianTerm):
 
     name = "total_lagrangian"
     stage = "interaction"
-    reads = ("PK1", "B0", "x0", "m", "rho0", "group")
+    reads = ("PK1", "B0", "F", "x0", "m", "rho0", "c0", "G", "group")
     accumulates = ("a",)
     companions = (TotalLagrangianCorrection, TotalLagrangianStress)
     pair = staticmethod(_force_pair)

@@ -10,7 +10,7 @@ from conftest import DX, H_FACTOR, base_config
 from hydrosph.simulation import Simulation
 
 H = H_FACTOR * DX
-TERMS = {"eos": {}, "continuity": {}, "total_lagrangian": {}}
+TERMS = {"eos": {}, "continuity": {}, "total_lagrangian": {"hourglass": 0.0}}
 
 
 def block(seed, jitter=0.25, n=12):
@@ -154,3 +154,51 @@ def test_third_term_of_a_pass_keeps_its_row_restriction():
     water = A["phase"] == 0
     np.testing.assert_array_equal(A["p"][water], 40.0**2 * (A["rho"][water] - 1000.0))
     assert np.all(A["wall_weight"][water] == 0.0)
+
+
+def hourglass_sim(x0, x, alpha):
+    terms = dict(TERMS, total_lagrangian={"hourglass": alpha})
+    sim = Simulation(hydrosph.load_config(base_config(terms)),
+                     bodies=[hydrosph.Body("b", "solid", x0)])
+    sim.store.arrays["x"][...] = x
+    sim.evaluate()
+    return sim.store.arrays
+
+
+def test_hourglass_control_matches_naive_reference_and_conserves_momentum():
+    x0, rng = block(seed=41)
+    x = x0 + rng.normal(0, 0.04 * DX, x0.shape) + 0.02 * x0 @ np.array([[1.0, 0.3], [-0.2, 0.5]])
+    A = hourglass_sim(x0, x, 15.0)
+    _, _, _, a = naive.total_lagrangian(x0, x, A["m"], A["rho0"], A["c0"], A["G"], H,
+                                        hourglass=15.0)
+    np.testing.assert_allclose(A["a"], a, rtol=1e-9, atol=1e-9 * abs(a).max())
+    _, _, _, a0 = naive.total_lagrangian(x0, x, A["m"], A["rho0"], A["c0"], A["G"], H)
+    assert np.abs(a - a0).max() > 0.05 * np.abs(a0).max()      # the control does act here
+    force = A["m"][:, None] * A["a"]
+    assert np.abs(force.sum(axis=0)).max() < 1e-12 * np.abs(force).sum()
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.7])
+def test_hourglass_control_is_silent_for_affine_motion(theta):
+    """F reproduces every affine motion exactly, so the misfit (F_i + F_j) X_ij - 2 x_ij and the
+    hourglass force vanish: only non-affine (zero-energy) patterns are resisted."""
+    x0, _ = block(seed=42)
+    R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    x = x0 @ (R @ np.array([[1.02, 0.03], [0.0, 0.97]])).T + 0.2
+    with_hg, without = hourglass_sim(x0, x, 15.0), hourglass_sim(x0, x, 0.0)
+    np.testing.assert_allclose(with_hg["a"], without["a"], atol=1e-9 * np.abs(without["a"]).max())
+
+
+def test_hourglass_control_resists_a_zero_energy_mode():
+    """A checkerboard displacement on a lattice leaves the corrected F nearly unchanged (the
+    zero-energy mode of collocated SPH); the hourglass force pushes every particle back."""
+    x0, _ = block(seed=43, jitter=0.0)
+    ij = np.rint(x0 / DX).astype(int)
+    u = 0.01 * DX * np.where((ij.sum(axis=1) % 2) == 0, 1.0, -1.0)[:, None] * np.array([1.0, 0.0])
+    inner = np.all((ij >= 3) & (ij <= 8), axis=1)
+    without, with_hg = hourglass_sim(x0, x0 + u, 0.0), hourglass_sim(x0, x0 + u, 15.0)
+    np.testing.assert_allclose(tensor(without, "F")[inner], np.broadcast_to(np.eye(2), (inner.sum(), 2, 2)),
+                               atol=1e-12)                            # zero energy: F = I
+    work = lambda A: float((A["a"][inner] * u[inner]).sum())       # restoring: negative
+    assert work(with_hg) < 0.0
+    assert abs(work(without)) < 1e-3 * abs(work(with_hg))

@@ -35,20 +35,21 @@ from hydrosph.plugins.cases.tanks import block
 L, T, E, RHO, GX = 0.08, 0.012, 1.0e6, 2500.0, 10.0
 
 
-def solid_terms(solid: str, min_det: float | None) -> dict:
+def solid_terms(solid: str, min_det: float | None, hourglass: float = 15.0) -> dict:
     """The solid terms of configs/elastic_plate_impact.yaml (``ul``: the paper's updated-
     Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian)."""
     common = {"eos": {}, "continuity": {}, "artificial_viscosity": {"alpha": 1.0, "beta": 1.0}}
     if solid == "tl":
-        return dict(common, total_lagrangian={})
+        return dict(common, total_lagrangian={"hourglass": hourglass})
     return dict(common, kgc={} if min_det is None else {"min_determinant": min_det},
                 momentum={}, velocity_gradient={}, jaumann={},
                 artificial_stress={"e": 0.3, "q": 4.0})
 
 
-def run(dx: float, t_end: float, min_det: float | None, threads: int | None, solid: str = "ul"):
+def run(dx: float, t_end: float, min_det: float | None, threads: int | None, solid: str = "ul",
+        hourglass: float = 15.0):
     plate = block(-T / 2, T / 2, -3 * dx, L, dx)
-    terms = dict(solid_terms(solid, min_det), gravity={"gx": GX, "gy": 0.0})
+    terms = dict(solid_terms(solid, min_det, hourglass), gravity={"gx": GX, "gy": 0.0})
     cfg = hydrosph.load_config({
         "dx": dx, "threads": threads,
         "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
@@ -62,7 +63,7 @@ def run(dx: float, t_end: float, min_det: float | None, threads: int | None, sol
 
 
 def free_free(dx: float, min_det: float, threads: int | None,
-              solid: str = "ul") -> tuple[float, float]:
+              solid: str = "ul", hourglass: float = 15.0) -> tuple[float, float]:
     x = block(-T / 2, T / 2, 0.0, L, dx)
     beta, sigma = 4.730 / L, 0.9825
     y = x[:, 1]
@@ -79,7 +80,7 @@ def free_free(dx: float, min_det: float, threads: int | None,
         "time": {"dt": 5e-6, "t_end": 2.2 * period},
         "output": {"every": 2.2 * period, "probe_every": 1e-4},
         "probes": {"tip": {"body": "plate", "near": [0.0, L]}},
-        "terms": solid_terms(solid, min_det)})
+        "terms": solid_terms(solid, min_det, hourglass)})
     ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", x, v)], progress=False)
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     t = ds.probe_time.values
@@ -99,33 +100,40 @@ def main() -> None:
     ap.add_argument("--solid", choices=("ul", "tl"), default="ul",
                     help="ul: the paper's updated-Lagrangian solid (Eq 5-7, 12); tl: the "
                     "total-Lagrangian solid (term total_lagrangian; --kgc is then ignored)")
+    ap.add_argument("--hourglass", type=float, nargs="+", default=[15.0],
+                    help="hourglass control coefficients of the total-Lagrangian solid to "
+                    "compare (total_lagrangian.hourglass; --solid tl only)")
     a = ap.parse_args()
+    if a.solid == "tl":
+        cases = [(md, hg) for md in a.kgc[:1] for hg in a.hourglass]
+    else:
+        cases = [(md, 0.0) for md in a.kgc]
     if a.free:
-        print("| dx [mm] | particles across | KGC min_det | period [s] | theory [s] | "
+        print("| dx [mm] | particles across | KGC min_det | hourglass | period [s] | theory [s] | "
               "stiffness ratio |")
-        print("|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|")
         for dx in a.dx:
-            for md in a.kgc:
-                theory, period = free_free(dx, md, a.threads, a.solid)
-                print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {period:.4f} | {theory:.4f} | "
-                      f"{(theory / period) ** 2:.2f} |", flush=True)
+            for md, hg in cases:
+                theory, period = free_free(dx, md, a.threads, a.solid, hg)
+                print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {hg:g} | {period:.4f} | "
+                      f"{theory:.4f} | {(theory / period) ** 2:.3f} |", flush=True)
         return
     inertia = T ** 3 / 12
     static = RHO * T * GX * L ** 4 / (8 * E * inertia)
     period = 2 * np.pi / (1.875 ** 2 * np.sqrt(E * inertia / (RHO * T * L ** 4)))
     print(f"beam theory: static tip deflection {1e3 * static:.2f} mm, first period {period:.3f} s, "
           f"undamped first peak {2e3 * static:.2f} mm at {period / 2:.3f} s")
-    print("| dx [mm] | particles across | KGC min_det | first peak [mm] (x theory) | at [s] | "
-          "mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
-    print("|---|---|---|---|---|---|---|")
+    print("| dx [mm] | particles across | KGC min_det | hourglass | first peak [mm] (x theory) | "
+          "at [s] | mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|")
     for dx in a.dx:
-        for md in a.kgc:
-            t, d, n, wall = run(dx, a.t_end, md, a.threads, a.solid)
+        for md, hg in cases:
+            t, d, n, wall = run(dx, a.t_end, md, a.threads, a.solid, hg)
             first = t < 0.75 * period
             k = int(np.argmax(np.where(first, d, -np.inf)))
             late = t >= 0.4
             mean = f"{1e3 * d[late].mean():.2f} ({d[late].mean() / static:.2f})" if late.any() else "-"
-            print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {1e3 * d[k]:.2f} "
+            print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {hg:g} | {1e3 * d[k]:.2f} "
                   f"({d[k] / (2 * static):.2f}) | {t[k]:.3f} | {mean} | {wall:.0f} |", flush=True)
 
 
