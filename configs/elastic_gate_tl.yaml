@@ -30,7 +30,7 @@ terms:
   density_floor: {enabled: true}              # rho >= rho0 where p = 0 (splash particles)
   continuity: {enabled: true}                 # Eq 11, Eq 31 across materials (CD-FSIT)
   momentum: {enabled: true, between: [[fluid, fluid], [fluid, solid], [fluid, wall]]}
-  total_lagrangian: {enabled: true, hourglass: 15.0}  # solid-solid: F in the initial frame; hourglass control
+  total_lagrangian: {enabled: true, hourglass: 30.0}  # solid-solid: F in the initial frame; hourglass control
   viscosity: {enabled: true}
   artificial_viscosity: {enabled: true, alpha: 1.0, beta: 1.0, fluid_alpha: 0.1, fluid_beta: 0.0}
   wall_pressure: {enabled: true}

@@ -48,13 +48,13 @@ class TotalLagrangianParams(TermParams):
         description="a particle whose det B^-1 is below this [1] (nearly isolated) carries no "
         "stress (B = 0, F = I); full support gives 1")
     hourglass: float = Field(
-        15.0, ge=0.0, le=100.0,
-        description="hourglass control coefficient alpha [1] (Ganzenmueller 2015): a pair force "
-        "E alpha/2 V_i V_j W(X_ij)/|X_ij|^2 against the part of the pair's separation that the "
-        "deformation gradients F_i, F_j do not explain (zero for every affine motion); 0 = off. "
-        "The default 15 puts the free-free bending frequency of the paper's plate within 1 % of "
-        "the continuum at 6 and 12 particles across (cubic spline, h = 1.3 dx; "
-        "docs/validation.md)")
+        30.0, ge=0.0, le=200.0,
+        description="hourglass control coefficient alpha [1] (after Ganzenmueller 2015): a pair "
+        "force G alpha/2 V_i V_j W(X_ij)/|X_ij|^2 against the part of the pair's separation "
+        "that the deformation gradients F_i, F_j do not explain (zero for every affine motion); "
+        "0 = off. The default 30 puts the free-free bending frequency of the plate (paper 3.3, "
+        "nu = 0) and of the gate (paper 3.2, nu = 0.4) within 1 % of the continuum (cubic "
+        "spline, h = 1.3 dx; docs/physics.md)")
 
 
 @numba.njit(inline="always")
@@ -158,12 +158,10 @@ def _hourglass(i, j, xij, yij, r, ax, ay, k, f, c):
         w = cubic_w(math.sqrt(r02), c.h)
     else:
         w = wendland_w(math.sqrt(r02), c.h)
-    # Young's modulus E = 9KG / (3K + G) of each particle (K = rho0 c0^2), mean of the pair
-    ki = f.rho0[i] * f.c0[i] * f.c0[i]
-    kj = f.rho0[j] * f.c0[j] * f.c0[j]
-    e = 0.5 * (9.0 * ki * f.G[i] / (3.0 * ki + f.G[i]) + 9.0 * kj * f.G[j] / (3.0 * kj + f.G[j]))
-    # a_i = f_i / m_i = alpha/2 E V_j / rho0_i W / |X|^2 s x_ij / r; k = V_j / rho0_i
-    g = 0.5 * c.hourglass * e * k * w / r02 * s / r
+    # scaled with the shear modulus of the pair (Ganzenmueller: Young's modulus; with G one
+    # alpha serves nu = 0 and nu = 0.4 alike, docs/physics.md)
+    # a_i = f_i / m_i = alpha/2 G V_j / rho0_i W / |X|^2 s x_ij / r; k = V_j / rho0_i
+    g = 0.25 * c.hourglass * (f.G[i] + f.G[j]) * k * w / r02 * s / r
     return ax + g * xij, ay + g * yij
 
 

@@ -187,7 +187,8 @@ def total_lagrangian(x0, x, m, rho0, c0, G, h, min_det=1e-3, hourglass=0.0):
     """Total-lagrangian solid: B (initial-configuration correction), F, PK1 (Saint Venant-
     Kirchhoff, plane strain) and the acceleration sum_j V_j/rho0_i (P_i B_i + P_j B_j) grad W(X_ij),
     plus, with ``hourglass`` = alpha > 0, Ganzenmueller's (2015) hourglass force
-    alpha/2 E V_j/rho0_i W(X_ij)/|X_ij|^2 [((F_i + F_j) X_ij - 2 x_ij) . e_ij] e_ij, e_ij = x_ij/|x_ij|.
+    alpha/2 G_ij V_j/rho0_i W(X_ij)/|X_ij|^2 [((F_i + F_j) X_ij - 2 x_ij) . e_ij] e_ij,
+    e_ij = x_ij/|x_ij|, G_ij the mean shear modulus of the pair.
 
     Sums run over the pairs that are neighbours now (|x_ij| < 2h), like the engine's list."""
     xij, r, _, _ = pairs(x, h)
@@ -208,8 +209,6 @@ def total_lagrangian(x0, x, m, rho0, c0, G, h, min_det=1e-3, hourglass=0.0):
     M = PB[:, None] + PB[None, :]
     a = np.einsum("j,ijab,ijb->ia", V, M, g0) / rho0[:, None]
     if hourglass > 0.0:
-        K = rho0 * c0**2
-        E = 9.0 * K * G / (3.0 * K + G)
         near = (r > 0) & (r < 2 * h) & (r0 > 0) & (r0 < 2 * h)
         with np.errstate(invalid="ignore", divide="ignore"):
             e = np.where(near[..., None], xij / r[..., None], 0.0)
@@ -217,6 +216,6 @@ def total_lagrangian(x0, x, m, rho0, c0, G, h, min_det=1e-3, hourglass=0.0):
         FF = F[:, None] + F[None, :]
         miss = np.einsum("ijab,ijb->ija", FF, X0ij) - 2.0 * xij
         s = np.einsum("ija,ija->ij", miss, e)
-        Eij = 0.5 * (E[:, None] + E[None, :])
-        a = a + 0.5 * hourglass * np.einsum("j,ij,ij,ij,ija->ia", V, Eij, k, s, e) / rho0[:, None]
+        Gij = 0.5 * (G[:, None] + G[None, :])
+        a = a + 0.5 * hourglass * np.einsum("j,ij,ij,ij,ija->ia", V, Gij, k, s, e) / rho0[:, None]
     return B, F, P, a

@@ -168,9 +168,9 @@ def hourglass_sim(x0, x, alpha):
 def test_hourglass_control_matches_naive_reference_and_conserves_momentum():
     x0, rng = block(seed=41)
     x = x0 + rng.normal(0, 0.04 * DX, x0.shape) + 0.02 * x0 @ np.array([[1.0, 0.3], [-0.2, 0.5]])
-    A = hourglass_sim(x0, x, 15.0)
+    A = hourglass_sim(x0, x, 30.0)
     _, _, _, a = naive.total_lagrangian(x0, x, A["m"], A["rho0"], A["c0"], A["G"], H,
-                                        hourglass=15.0)
+                                        hourglass=30.0)
     np.testing.assert_allclose(A["a"], a, rtol=1e-9, atol=1e-9 * abs(a).max())
     _, _, _, a0 = naive.total_lagrangian(x0, x, A["m"], A["rho0"], A["c0"], A["G"], H)
     assert np.abs(a - a0).max() > 0.05 * np.abs(a0).max()      # the control does act here
@@ -185,7 +185,7 @@ def test_hourglass_control_is_silent_for_affine_motion(theta):
     x0, _ = block(seed=42)
     R = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
     x = x0 @ (R @ np.array([[1.02, 0.03], [0.0, 0.97]])).T + 0.2
-    with_hg, without = hourglass_sim(x0, x, 15.0), hourglass_sim(x0, x, 0.0)
+    with_hg, without = hourglass_sim(x0, x, 30.0), hourglass_sim(x0, x, 0.0)
     np.testing.assert_allclose(with_hg["a"], without["a"], atol=1e-9 * np.abs(without["a"]).max())
 
 
@@ -196,7 +196,7 @@ def test_hourglass_control_resists_a_zero_energy_mode():
     ij = np.rint(x0 / DX).astype(int)
     u = 0.01 * DX * np.where((ij.sum(axis=1) % 2) == 0, 1.0, -1.0)[:, None] * np.array([1.0, 0.0])
     inner = np.all((ij >= 3) & (ij <= 8), axis=1)
-    without, with_hg = hourglass_sim(x0, x0 + u, 0.0), hourglass_sim(x0, x0 + u, 15.0)
+    without, with_hg = hourglass_sim(x0, x0 + u, 0.0), hourglass_sim(x0, x0 + u, 30.0)
     np.testing.assert_allclose(tensor(without, "F")[inner], np.broadcast_to(np.eye(2), (inner.sum(), 2, 2)),
                                atol=1e-12)                            # zero energy: F = I
     work = lambda A: float((A["a"][inner] * u[inner]).sum())       # restoring: negative

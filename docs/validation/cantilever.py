@@ -9,10 +9,12 @@
 of the paper's updated-Lagrangian one.
 
 ``--free``: the same plate without clamp or load, started in its first free-free bending mode
-(Euler-Bernoulli shape, beta L = 4.730, tip speed 0.05 m/s); the period of the tip motion
-against 2 pi / (beta^2 sqrt(EI / (rho A))) = 0.0259 s gives the stiffness ratio (T_theory/T)^2
-without any clamp effect. (Euler-Bernoulli neglects shear and rotary inertia, which lower the
-frequency of so stocky a plate, L/t = 6.7, by a few per cent.)
+(Euler-Bernoulli shape, beta L = 4.730, tip speed 0.05 m/s) and run for 6 periods; the period
+of the tip motion (least-squares sine fit) against 2 pi / (beta^2 sqrt(EI / (rho A))) = 0.0259 s
+gives the stiffness ratio (T_theory/T)^2 without any clamp effect. Euler-Bernoulli neglects
+shear and rotary inertia: the continuum value for so stocky a plate (L/t = 6.7) is 0.874
+(plane-strain finite elements, docs/validation/plate_fem.py), the target of a converged SPH
+plate.
 
 The plate (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e. E = 1e6, nu = 0) is
 clamped at its base (3 fixed rows) and loaded from t = 0 by a uniform lateral body force
@@ -20,7 +22,9 @@ gx = 10 m s-2 (the solid terms of configs/elastic_plate_impact.yaml, no fluid). 
 static tip deflection q L^4 / (8 E I), q = rho t gx; first period 2 pi / (1.875^2 sqrt(EI/(rho A
 L^4))) = 0.165 s; a suddenly applied load gives an undamped first peak of twice the static value
 at half a period. Printed: the first peak and its time, and the mean tip deflection over
-[0.4 s, t_end] (the static deflection, whatever the damping), each against beam theory.
+[0.4 s, t_end] (the static deflection, whatever the damping), each against beam theory; the
+continuum (plane-strain finite elements with a rigid base, docs/validation/plate_fem.py) gives
+1.018 x the Euler-Bernoulli static deflection (shear).
 """
 
 from __future__ import annotations
@@ -33,9 +37,10 @@ import hydrosph
 from hydrosph.plugins.cases.tanks import block
 
 L, T, E, RHO, GX = 0.08, 0.012, 1.0e6, 2500.0, 10.0
+PERIODS = 6.0        # free-free run length in periods of the Euler-Bernoulli first mode
 
 
-def solid_terms(solid: str, min_det: float | None, hourglass: float = 15.0) -> dict:
+def solid_terms(solid: str, min_det: float | None, hourglass: float = 30.0) -> dict:
     """The solid terms of configs/elastic_plate_impact.yaml (``ul``: the paper's updated-
     Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian)."""
     common = {"eos": {}, "continuity": {}, "artificial_viscosity": {"alpha": 1.0, "beta": 1.0}}
@@ -47,7 +52,7 @@ def solid_terms(solid: str, min_det: float | None, hourglass: float = 15.0) -> d
 
 
 def run(dx: float, t_end: float, min_det: float | None, threads: int | None, solid: str = "ul",
-        hourglass: float = 15.0):
+        hourglass: float = 30.0):
     plate = block(-T / 2, T / 2, -3 * dx, L, dx)
     terms = dict(solid_terms(solid, min_det, hourglass), gravity={"gx": GX, "gy": 0.0})
     cfg = hydrosph.load_config({
@@ -63,7 +68,7 @@ def run(dx: float, t_end: float, min_det: float | None, threads: int | None, sol
 
 
 def free_free(dx: float, min_det: float, threads: int | None,
-              solid: str = "ul", hourglass: float = 15.0) -> tuple[float, float]:
+              solid: str = "ul", hourglass: float = 30.0) -> tuple[float, float]:
     x = block(-T / 2, T / 2, 0.0, L, dx)
     beta, sigma = 4.730 / L, 0.9825
     y = x[:, 1]
@@ -77,16 +82,34 @@ def free_free(dx: float, min_det: float, threads: int | None,
         "dx": dx, "threads": threads,
         "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
                                 "shear_modulus": 0.5e6}},
-        "time": {"dt": 5e-6, "t_end": 2.2 * period},
-        "output": {"every": 2.2 * period, "probe_every": 1e-4},
+        "time": {"dt": 5e-6, "t_end": PERIODS * period},
+        "output": {"every": PERIODS * period, "probe_every": 1e-4},
         "probes": {"tip": {"body": "plate", "near": [0.0, L]}},
         "terms": solid_terms(solid, min_det, hourglass)})
     ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", x, v)], progress=False)
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     t = ds.probe_time.values
     d = d - np.polyval(np.polyfit(t, d, 1), t)          # remove the drift of the free body
-    crossings = t[1:][np.diff(np.sign(d)) != 0]
-    return period, 2 * float(np.mean(np.diff(crossings)))
+    return period, 1.0 / fitted_frequency(t, d, 1.0 / period)
+
+
+def fitted_frequency(t: np.ndarray, d: np.ndarray, guess: float) -> float:
+    """The frequency of the sine a sin(2 pi f t) + b cos(2 pi f t) closest to d in least
+    squares, scanned over [0.5, 1.5] x guess (robust to the higher modes that make zero
+    crossings jitter: over 2 periods they moved the stiffness ratio by up to 0.1)."""
+    freqs = np.linspace(0.5 * guess, 1.5 * guess, 2001)
+    residual = []
+    for f in freqs:
+        basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
+        coef = np.linalg.lstsq(basis, d, rcond=None)[0]
+        residual.append(float(((basis @ coef - d) ** 2).sum()))
+    k = int(np.argmin(residual))
+    if 0 < k < len(freqs) - 1:                           # parabola through the best three
+        r0, r1, r2 = residual[k - 1:k + 2]
+        denom = r0 - 2 * r1 + r2
+        if denom > 0:
+            return float(freqs[k] + 0.5 * (r0 - r2) / denom * (freqs[1] - freqs[0]))
+    return float(freqs[k])
 
 
 def main() -> None:
@@ -100,7 +123,7 @@ def main() -> None:
     ap.add_argument("--solid", choices=("ul", "tl"), default="ul",
                     help="ul: the paper's updated-Lagrangian solid (Eq 5-7, 12); tl: the "
                     "total-Lagrangian solid (term total_lagrangian; --kgc is then ignored)")
-    ap.add_argument("--hourglass", type=float, nargs="+", default=[15.0],
+    ap.add_argument("--hourglass", type=float, nargs="+", default=[30.0],
                     help="hourglass control coefficients of the total-Lagrangian solid to "
                     "compare (total_lagrangian.hourglass; --solid tl only)")
     a = ap.parse_args()
