@@ -202,3 +202,29 @@ def test_hourglass_control_resists_a_zero_energy_mode():
     work = lambda A: float((A["a"][inner] * u[inner]).sum())       # restoring: negative
     assert work(with_hg) < 0.0
     assert abs(work(without)) < 1e-3 * abs(work(with_hg))
+
+
+@pytest.mark.parametrize("structure", ["plate", "gate"])
+def test_default_hourglass_control_gives_the_continuum_bending_frequency(structure):
+    """The paper's plate (nu = 0, 6 particles across) and gate (nu = 0.4, 5 across), free-free
+    in their first bending mode: the total-Lagrangian solid with the default hourglass control
+    vibrates within 2 % (in stiffness) of a plane-strain finite-element continuum; without the
+    control it is 20-27 % too soft (docs/validation.md)."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "validation"))
+    import cantilever
+    import plate_fem
+    s = cantilever.STRUCTURES[structure]
+    continuum = plate_fem.stiffness_ratio(s, elements=(3, 20))
+    theory, period = cantilever.free_free(s, s.dx_full, 0.0, 1, "tl",
+                                          hourglass=hydrosph_default_hourglass())
+    ratio = (theory / period) ** 2
+    assert abs(ratio / continuum - 1.0) < 0.02, (ratio, continuum)
+    theory, period = cantilever.free_free(s, s.dx_full, 0.0, 1, "tl", hourglass=0.0)
+    assert (theory / period) ** 2 < 0.85 * continuum
+
+
+def hydrosph_default_hourglass():
+    from hydrosph.plugins.total_lagrangian import TotalLagrangianParams
+    return TotalLagrangianParams().hourglass

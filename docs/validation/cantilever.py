@@ -1,42 +1,55 @@
 #!/usr/bin/env python3
-"""Bending stiffness of the SPH elastic solid: the elastic plate of paper 3.3 as a cantilever.
+"""Bending stiffness of the SPH elastic solid: the elastic plate of paper 3.3 (or the gate of 3.2)
+as a cantilever and as a free-free beam, against beam theory and the finite-element continuum.
 
     python docs/validation/cantilever.py [--dx 0.002 0.001] [--t-end 1.0] [--kgc 0.7 0.05]
     python docs/validation/cantilever.py --free [--dx 0.002 0.001]
-    python docs/validation/cantilever.py --solid tl [--free] [--dx 0.002 0.001] --kgc 0
+    python docs/validation/cantilever.py --solid tl [--free] [--hourglass 0 30] --kgc 0
+    python docs/validation/cantilever.py --structure gate --free --solid tl --dx 0.001 0.0005
+
+``--structure``: ``plate`` (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e.
+E = 1e6, nu = 0; default) or ``gate`` (0.005 m x 0.079 m, rho0 = 1100, K = 2e7 Pa,
+G = 4.27e6 Pa: E = 11.96 MPa, nu = 0.40); docs/validation/structures.py. Theory uses the
+plane-strain bending modulus E / (1 - nu^2).
 
 ``--solid tl``: the total-Lagrangian solid (term ``total_lagrangian``, not in the paper) instead
-of the paper's updated-Lagrangian one.
+of the paper's updated-Lagrangian one; ``--hourglass``: its hourglass control coefficients.
 
-``--free``: the same plate without clamp or load, started in its first free-free bending mode
+``--free``: the structure without clamp or load, started in its first free-free bending mode
 (Euler-Bernoulli shape, beta L = 4.730, tip speed 0.05 m/s) and run for 6 periods; the period
-of the tip motion (least-squares sine fit) against 2 pi / (beta^2 sqrt(EI / (rho A))) = 0.0259 s
-gives the stiffness ratio (T_theory/T)^2 without any clamp effect. Euler-Bernoulli neglects
-shear and rotary inertia: the continuum value for so stocky a plate (L/t = 6.7) is 0.874
-(plane-strain finite elements, docs/validation/plate_fem.py), the target of a converged SPH
-plate.
+of the tip motion (least-squares sine fit) against 2 pi / (beta^2 sqrt(EI / (rho A))) gives the
+stiffness ratio (T_theory/T)^2 without any clamp effect. Euler-Bernoulli neglects shear and
+rotary inertia: the continuum values (plane-strain finite elements, plate_fem.py) are 0.874 for
+the plate (L/t = 6.7) and 0.969 for the gate (L/t = 15.8), the targets of a converged SPH solid.
 
-The plate (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e. E = 1e6, nu = 0) is
-clamped at its base (3 fixed rows) and loaded from t = 0 by a uniform lateral body force
-gx = 10 m s-2 (the solid terms of configs/elastic_plate_impact.yaml, no fluid). Euler-Bernoulli:
+Default: clamped at its base (3 fixed rows below y = 0) and loaded from t = 0 by a uniform
+lateral body force gx = 10 m s-2 (the solid terms of the configs, no fluid). Euler-Bernoulli:
 static tip deflection q L^4 / (8 E I), q = rho t gx; first period 2 pi / (1.875^2 sqrt(EI/(rho A
-L^4))) = 0.165 s; a suddenly applied load gives an undamped first peak of twice the static value
-at half a period. Printed: the first peak and its time, and the mean tip deflection over
-[0.4 s, t_end] (the static deflection, whatever the damping), each against beam theory; the
-continuum (plane-strain finite elements with a rigid base, docs/validation/plate_fem.py) gives
-1.018 x the Euler-Bernoulli static deflection (shear).
+L^4))); a suddenly applied load gives an undamped first peak of twice the static value at half a
+period. Printed: the first peak and its time, and the mean tip deflection over [0.4 s, t_end]
+(the static deflection, whatever the damping), each against beam theory; the continuum (rigid
+base, plate_fem.py) gives 1.018 x (plate) and 0.996 x (gate) the Euler-Bernoulli deflection.
+
+The SPH time step is the config's at its resolution (plate 5e-6 s at 2 mm, gate 2.5e-6 s at
+1 mm), scaled with dx.
 """
 
 from __future__ import annotations
 
 import argparse
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
 import hydrosph
 from hydrosph.plugins.cases.tanks import block
 
-L, T, E, RHO, GX = 0.08, 0.012, 1.0e6, 2500.0, 10.0
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from structures import STRUCTURES, Structure  # noqa: E402
+
+GX = 10.0            # lateral body force of the clamped test [m s-2]
 PERIODS = 6.0        # free-free run length in periods of the Euler-Bernoulli first mode
 
 
@@ -51,42 +64,51 @@ def solid_terms(solid: str, min_det: float | None, hourglass: float = 30.0) -> d
                 artificial_stress={"e": 0.3, "q": 4.0})
 
 
-def run(dx: float, t_end: float, min_det: float | None, threads: int | None, solid: str = "ul",
-        hourglass: float = 30.0):
-    plate = block(-T / 2, T / 2, -3 * dx, L, dx)
-    terms = dict(solid_terms(solid, min_det, hourglass), gravity={"gx": GX, "gy": 0.0})
-    cfg = hydrosph.load_config({
+def _config(s: Structure, dx: float, t_end: float, probe_every: float, terms: dict,
+            threads: int | None) -> hydrosph.Config:
+    return hydrosph.load_config({
         "dx": dx, "threads": threads,
-        "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
-                                "shear_modulus": 0.5e6}},
-        "time": {"dt": 5e-6, "t_end": t_end}, "output": {"every": t_end, "probe_every": 1e-3},
-        "probes": {"tip": {"body": "plate", "near": [0.0, L]}}, "terms": terms})
-    ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", plate,
-                                                 fixed=plate[:, 1] < 0)], progress=False)
+        "materials": {s.name: {"type": "elastic_solid", "density": s.density,
+                               "bulk_modulus": s.bulk, "shear_modulus": s.shear}},
+        "time": {"dt": s.dt * dx / s.dx_full, "t_end": t_end},
+        "output": {"every": t_end, "probe_every": probe_every},
+        "probes": {"tip": {"body": s.name, "near": [0.0, s.length]}}, "terms": terms})
+
+
+def run(s: Structure, dx: float, t_end: float, min_det: float | None, threads: int | None,
+        solid: str = "ul", hourglass: float = 30.0):
+    """Clamped (3 fixed rows below y = 0), lateral body force GX from t = 0: tip x(t)."""
+    x = block(-s.thickness / 2, s.thickness / 2, -3 * dx, s.length, dx)
+    terms = dict(solid_terms(solid, min_det, hourglass), gravity={"gx": GX, "gy": 0.0})
+    ds = hydrosph.run(_config(s, dx, t_end, 1e-3, terms, threads),
+                      bodies=[hydrosph.Body(s.name, s.name, x, fixed=x[:, 1] < 0)], progress=False)
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     return ds.probe_time.values, d, int(ds.sizes["particle"]), float(ds.attrs["wall_time_s"])
 
 
-def free_free(dx: float, min_det: float, threads: int | None,
+def euler_bernoulli(s: Structure) -> dict[str, float]:
+    """Beam theory with the plane-strain modulus: free-free and clamped periods, static tip."""
+    ei = s.plane_strain_modulus * s.thickness ** 3 / 12
+    rho_a = s.density * s.thickness
+    return {"free_period": 2 * np.pi / ((4.730 / s.length) ** 2 * np.sqrt(ei / rho_a)),
+            "clamped_period": 2 * np.pi / (1.875 ** 2 * np.sqrt(ei / (rho_a * s.length ** 4))),
+            "static": rho_a * GX * s.length ** 4 / (8 * ei)}
+
+
+def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
               solid: str = "ul", hourglass: float = 30.0) -> tuple[float, float]:
-    x = block(-T / 2, T / 2, 0.0, L, dx)
-    beta, sigma = 4.730 / L, 0.9825
+    """Free-free first bending mode: (Euler-Bernoulli period, measured period)."""
+    x = block(-s.thickness / 2, s.thickness / 2, 0.0, s.length, dx)
+    beta, sigma = 4.730 / s.length, 0.9825
     y = x[:, 1]
     shape = (np.cosh(beta * y) + np.cos(beta * y)
              - sigma * (np.sinh(beta * y) + np.sin(beta * y)))
     v = np.zeros_like(x)
     v[:, 0] = 0.05 * shape / np.abs(shape).max()
-    inertia = T ** 3 / 12
-    period = 2 * np.pi / (beta ** 2 * np.sqrt(E * inertia / (RHO * T)))
-    cfg = hydrosph.load_config({
-        "dx": dx, "threads": threads,
-        "materials": {"plate": {"type": "elastic_solid", "density": RHO, "bulk_modulus": 0.33e6,
-                                "shear_modulus": 0.5e6}},
-        "time": {"dt": 5e-6, "t_end": PERIODS * period},
-        "output": {"every": PERIODS * period, "probe_every": 1e-4},
-        "probes": {"tip": {"body": "plate", "near": [0.0, L]}},
-        "terms": solid_terms(solid, min_det, hourglass)})
-    ds = hydrosph.run(cfg, bodies=[hydrosph.Body("plate", "plate", x, v)], progress=False)
+    period = euler_bernoulli(s)["free_period"]
+    cfg = _config(s, dx, PERIODS * period, period / 250, solid_terms(solid, min_det, hourglass),
+                  threads)
+    ds = hydrosph.run(cfg, bodies=[hydrosph.Body(s.name, s.name, x, v)], progress=False)
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     t = ds.probe_time.values
     d = d - np.polyval(np.polyfit(t, d, 1), t)          # remove the drift of the free body
@@ -113,8 +135,10 @@ def fitted_frequency(t: np.ndarray, d: np.ndarray, guess: float) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dx", type=float, nargs="+", default=[0.002, 0.001])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("--structure", choices=sorted(STRUCTURES), default="plate")
+    ap.add_argument("--dx", type=float, nargs="+", default=None,
+                    help="resolutions [m] (default: the config's and half of it)")
     ap.add_argument("--kgc", type=float, nargs="+", default=[0.7, 0.05],
                     help="KGC min_determinant values to compare (0.7 = the configs' default)")
     ap.add_argument("--t-end", type=float, default=1.0)
@@ -127,37 +151,39 @@ def main() -> None:
                     help="hourglass control coefficients of the total-Lagrangian solid to "
                     "compare (total_lagrangian.hourglass; --solid tl only)")
     a = ap.parse_args()
+    s = STRUCTURES[a.structure]
+    dxs = a.dx or [s.dx_full, s.dx_full / 2]
     if a.solid == "tl":
         cases = [(md, hg) for md in a.kgc[:1] for hg in a.hourglass]
     else:
         cases = [(md, 0.0) for md in a.kgc]
     if a.free:
-        print("| dx [mm] | particles across | KGC min_det | hourglass | period [s] | theory [s] | "
-              "stiffness ratio |")
-        print("|---|---|---|---|---|---|---|")
-        for dx in a.dx:
+        print("| structure | dx [mm] | particles across | KGC min_det | hourglass | period [s] | "
+              "theory [s] | stiffness ratio |")
+        print("|---|---|---|---|---|---|---|---|")
+        for dx in dxs:
             for md, hg in cases:
-                theory, period = free_free(dx, md, a.threads, a.solid, hg)
-                print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {hg:g} | {period:.4f} | "
-                      f"{theory:.4f} | {(theory / period) ** 2:.3f} |", flush=True)
+                theory, period = free_free(s, dx, md, a.threads, a.solid, hg)
+                print(f"| {s.name} | {1e3 * dx:g} | {round(s.thickness / dx)} | {md:g} | {hg:g} | "
+                      f"{period:.5f} | {theory:.5f} | {(theory / period) ** 2:.3f} |", flush=True)
         return
-    inertia = T ** 3 / 12
-    static = RHO * T * GX * L ** 4 / (8 * E * inertia)
-    period = 2 * np.pi / (1.875 ** 2 * np.sqrt(E * inertia / (RHO * T * L ** 4)))
+    eb = euler_bernoulli(s)
+    static, period = eb["static"], eb["clamped_period"]
     print(f"beam theory: static tip deflection {1e3 * static:.2f} mm, first period {period:.3f} s, "
           f"undamped first peak {2e3 * static:.2f} mm at {period / 2:.3f} s")
-    print("| dx [mm] | particles across | KGC min_det | hourglass | first peak [mm] (x theory) | "
-          "at [s] | mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
-    print("|---|---|---|---|---|---|---|---|")
-    for dx in a.dx:
+    print("| structure | dx [mm] | particles across | KGC min_det | hourglass | first peak [mm] "
+          "(x theory) | at [s] | mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for dx in dxs:
         for md, hg in cases:
-            t, d, n, wall = run(dx, a.t_end, md, a.threads, a.solid, hg)
+            t, d, n, wall = run(s, dx, a.t_end, md, a.threads, a.solid, hg)
             first = t < 0.75 * period
             k = int(np.argmax(np.where(first, d, -np.inf)))
             late = t >= 0.4
             mean = f"{1e3 * d[late].mean():.2f} ({d[late].mean() / static:.2f})" if late.any() else "-"
-            print(f"| {1e3 * dx:g} | {round(T / dx)} | {md:g} | {hg:g} | {1e3 * d[k]:.2f} "
-                  f"({d[k] / (2 * static):.2f}) | {t[k]:.3f} | {mean} | {wall:.0f} |", flush=True)
+            print(f"| {s.name} | {1e3 * dx:g} | {round(s.thickness / dx)} | {md:g} | {hg:g} | "
+                  f"{1e3 * d[k]:.2f} ({d[k] / (2 * static):.2f}) | {t[k]:.3f} | {mean} | "
+                  f"{wall:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

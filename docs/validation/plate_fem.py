@@ -1,18 +1,20 @@
 #!/usr/bin/env python3
-"""Continuum reference for the plate of paper 3.3 (docs/validation/cantilever.py): plane-strain
-finite elements, nothing of hydrosph.
+"""Continuum reference for the plate of paper 3.3 and the gate of 3.2 (docs/validation/
+cantilever.py): plane-strain finite elements, nothing of hydrosph.
 
-    python docs/validation/plate_fem.py [--elements 6 40]
+    python docs/validation/plate_fem.py [--structure plate|gate] [--elements 6 40]
 
-The plate 0.012 m x 0.08 m (E = 1e6 Pa, nu = 0, rho = 2500 kg m-3) is meshed with 9-node
-quadratic (Lagrange) quadrilaterals, 3 x 3 Gauss points, consistent mass. Printed:
+The structure (docs/validation/structures.py: plate 0.012 m x 0.08 m, E = 1e6 Pa, nu = 0,
+rho = 2500 kg m-3; gate 0.005 m x 0.079 m, E = 11.96 MPa, nu = 0.40, rho = 1100 kg m-3) is meshed
+with 9-node quadratic (Lagrange) quadrilaterals, 3 x 3 Gauss points, consistent mass. Printed,
+against Euler-Bernoulli with the plane-strain modulus E / (1 - nu^2):
 
 * the first free-free bending frequency and the stiffness ratio (T_Euler-Bernoulli / T)^2 that
-  cantilever.py --free measures for the SPH plate (Euler-Bernoulli neglects shear and rotary
-  inertia; the continuum gives 0.874 for L/t = 6.7);
-* the static tip deflection of the plate clamped along its base (every node of y = 0 fixed)
-  under the uniform lateral body force 10 m s-2, against Euler-Bernoulli's q L^4 / (8 E I)
-  (the continuum gives 1.018x: shear deflection);
+  cantilever.py --free measures for the SPH solid (Euler-Bernoulli neglects shear and rotary
+  inertia; the continuum gives 0.874 for the plate, L/t = 6.7, and 0.969 for the gate);
+* the static tip deflection clamped along the base (every node of y = 0 fixed) under the
+  uniform lateral body force 10 m s-2, against Euler-Bernoulli's q L^4 / (8 E I) (plate 1.018x:
+  shear deflection; gate 0.996x);
 * the first clamped-free frequency.
 
 Dense NumPy linear algebra (a few hundred unknowns), a second or two.
@@ -21,10 +23,15 @@ Dense NumPy linear algebra (a few hundred unknowns), a second or two.
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 import numpy as np
 
-T, L, E, NU, RHO, GX = 0.012, 0.08, 1.0e6, 0.0, 2500.0, 10.0
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from structures import STRUCTURES, Structure  # noqa: E402
+
+GX = 10.0
 
 
 def _shape(r: float, s: float):
@@ -36,11 +43,13 @@ def _shape(r: float, s: float):
             np.outer(dlag(s), lag(r)).ravel())
 
 
-def assemble(nex: int, ney: int):
+def assemble(st: Structure, nex: int, ney: int):
     """Stiffness K, mass M and body-force vector f of an nex x ney mesh; node coordinates."""
     nx, ny = 2 * nex + 1, 2 * ney + 1
-    xs, ys = np.linspace(-T / 2, T / 2, nx), np.linspace(0.0, L, ny)
+    xs = np.linspace(-st.thickness / 2, st.thickness / 2, nx)
+    ys = np.linspace(0.0, st.length, ny)
     xy = np.array([[x, y] for y in ys for x in xs])
+    E, NU, RHO = st.young, st.poisson, st.density
     lam, mu = E * NU / ((1 + NU) * (1 - 2 * NU)), E / (2 * (1 + NU))
     D = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
     g = np.sqrt(0.6)
@@ -79,25 +88,45 @@ def frequencies(K: np.ndarray, M: np.ndarray, count: int) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--structure", choices=sorted(STRUCTURES), default="plate")
     ap.add_argument("--elements", type=int, nargs=2, default=[6, 40], metavar=("ACROSS", "ALONG"))
     a = ap.parse_args()
-    K, M, f, xy, nx = assemble(*a.elements)
-    inertia = T ** 3 / 12
-    beta = 4.730 / L
-    t_eb = 2 * np.pi / (beta ** 2 * np.sqrt(E * inertia / (RHO * T)))
+    st = STRUCTURES[a.structure]
+    K, M, f, xy, nx = assemble(st, *a.elements)
+    for line in report(st, K, M, f, xy, nx):
+        print(line)
+
+
+def stiffness_ratio(st: Structure, elements=(6, 40)) -> float:
+    """(T_Euler-Bernoulli / T)^2 of the first free-free bending mode of the continuum."""
+    K, M, _, _, _ = assemble(st, *elements)
+    return float((_eb(st)["free_period"] * frequencies(K, M, 4)[3]) ** 2)
+
+
+def _eb(st: Structure) -> dict[str, float]:
+    ei = st.plane_strain_modulus * st.thickness ** 3 / 12
+    rho_a = st.density * st.thickness
+    return {"free_period": 2 * np.pi / ((4.730 / st.length) ** 2 * np.sqrt(ei / rho_a)),
+            "clamped_frequency": 1.875 ** 2 * np.sqrt(ei / (rho_a * st.length ** 4)) / (2 * np.pi),
+            "static": rho_a * GX * st.length ** 4 / (8 * ei)}
+
+
+def report(st, K, M, f, xy, nx) -> list[str]:
+    eb = _eb(st)
     ff = frequencies(K, M, 4)          # three rigid-body modes, then the first bending mode
-    print(f"free-free: first bending mode {ff[3]:.3f} Hz, period {1 / ff[3]:.5f} s; "
-          f"Euler-Bernoulli {t_eb:.5f} s; stiffness ratio (T_EB/T)^2 = {(t_eb * ff[3]) ** 2:.3f}")
     free = np.flatnonzero(np.repeat(xy[:, 1] > 0.0, 2))
     u = np.zeros(len(f))
     u[free] = np.linalg.solve(K[np.ix_(free, free)], f[free])
     tip = u[2 * (len(xy) - nx + nx // 2)]
-    static = RHO * T * GX * L ** 4 / (8 * E * inertia)
-    print(f"clamped base, body force {GX:g} m s-2: static tip deflection {1e3 * tip:.3f} mm = "
-          f"{tip / static:.3f} x Euler-Bernoulli ({1e3 * static:.3f} mm)")
     fc = frequencies(K[np.ix_(free, free)], M[np.ix_(free, free)], 1)
-    print(f"clamped-free: first frequency {fc[0]:.3f} Hz (Euler-Bernoulli "
-          f"{1.875 ** 2 * np.sqrt(E * inertia / (RHO * T * L ** 4)) / (2 * np.pi):.3f} Hz)")
+    return [f"{st.name}: free-free first bending mode {ff[3]:.3f} Hz, period {1 / ff[3]:.5f} s; "
+            f"Euler-Bernoulli {eb['free_period']:.5f} s; stiffness ratio (T_EB/T)^2 = "
+            f"{(eb['free_period'] * ff[3]) ** 2:.3f}",
+            f"{st.name}: clamped base, body force {GX:g} m s-2: static tip deflection "
+            f"{1e3 * tip:.3f} mm = {tip / eb['static']:.3f} x Euler-Bernoulli "
+            f"({1e3 * eb['static']:.3f} mm)",
+            f"{st.name}: clamped-free first frequency {fc[0]:.3f} Hz (Euler-Bernoulli "
+            f"{eb['clamped_frequency']:.3f} Hz)"]
 
 
 if __name__ == "__main__":
