@@ -185,7 +185,12 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
     first = runs[0]
     gauges = list(first.gauge.values) if "gauge_level" in first and first.sizes.get("gauge") else []
     ncol = len(comps) + bool(gauges)
-    fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4), squeeze=False)
+    fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4 if len(runs) == 1 else 5),
+                             squeeze=False)
+    # one run: the legend inside; several: below each panel, so that no curve is hidden
+    legend = ({"fontsize": 7} if len(runs) == 1 else
+              {"fontsize": 7, "loc": "upper center", "bbox_to_anchor": (0.5, -0.14), "ncol": 1,
+               "frameon": False})
     styles = [("k", "-")] + [(c, "--") for c in ("tab:purple", "tab:brown", "tab:olive",
                                                  "tab:cyan", "tab:pink")] * 4
     for ax, comp in zip(axes[0], comps):
@@ -201,7 +206,7 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{comp} of {PROBES[case]} [mm]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(**legend)
     if gauges:  # like the paper's Fig 8 (no public reference data: SOURCES.md)
         ax = axes[0][-1]
         for r, label, (color, ls) in zip(runs, labels, styles):
@@ -216,10 +221,10 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
         ax.set_xlabel("t [s]")
         ax.set_ylabel("water level [mm]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(**legend)
     fig.suptitle(first.attrs.get("title", ""), fontsize=9)
     fig.tight_layout()
     out = Path(out)
-    fig.savefig(out, dpi=130)
+    fig.savefig(out, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return out
