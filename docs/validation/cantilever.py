@@ -86,15 +86,6 @@ def run(s: Structure, dx: float, t_end: float, min_det: float | None, threads: i
     return ds.probe_time.values, d, int(ds.sizes["particle"]), float(ds.attrs["wall_time_s"])
 
 
-def euler_bernoulli(s: Structure) -> dict[str, float]:
-    """Beam theory with the plane-strain modulus: free-free and clamped periods, static tip."""
-    ei = s.plane_strain_modulus * s.thickness ** 3 / 12
-    rho_a = s.density * s.thickness
-    return {"free_period": 2 * np.pi / ((4.730 / s.length) ** 2 * np.sqrt(ei / rho_a)),
-            "clamped_period": 2 * np.pi / (1.875 ** 2 * np.sqrt(ei / (rho_a * s.length ** 4))),
-            "static": rho_a * GX * s.length ** 4 / (8 * ei)}
-
-
 def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
               solid: str = "ul", hourglass: float = 30.0) -> tuple[float, float]:
     """Free-free first bending mode: (Euler-Bernoulli period, measured period)."""
@@ -105,7 +96,7 @@ def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
              - sigma * (np.sinh(beta * y) + np.sin(beta * y)))
     v = np.zeros_like(x)
     v[:, 0] = 0.05 * shape / np.abs(shape).max()
-    period = euler_bernoulli(s)["free_period"]
+    period = s.euler_bernoulli(GX)["free_period"]
     cfg = _config(s, dx, PERIODS * period, period / 250, solid_terms(solid, min_det, hourglass),
                   threads)
     ds = hydrosph.run(cfg, bodies=[hydrosph.Body(s.name, s.name, x, v)], progress=False)
@@ -167,7 +158,7 @@ def main() -> None:
                 print(f"| {s.name} | {1e3 * dx:g} | {round(s.thickness / dx)} | {md:g} | {hg:g} | "
                       f"{period:.5f} | {theory:.5f} | {(theory / period) ** 2:.3f} |", flush=True)
         return
-    eb = euler_bernoulli(s)
+    eb = s.euler_bernoulli(GX)
     static, period = eb["static"], eb["clamped_period"]
     print(f"beam theory: static tip deflection {1e3 * static:.2f} mm, first period {period:.3f} s, "
           f"undamped first peak {2e3 * static:.2f} mm at {period / 2:.3f} s")

@@ -100,19 +100,11 @@ def main() -> None:
 def stiffness_ratio(st: Structure, elements=(6, 40)) -> float:
     """(T_Euler-Bernoulli / T)^2 of the first free-free bending mode of the continuum."""
     K, M, _, _, _ = assemble(st, *elements)
-    return float((_eb(st)["free_period"] * frequencies(K, M, 4)[3]) ** 2)
-
-
-def _eb(st: Structure) -> dict[str, float]:
-    ei = st.plane_strain_modulus * st.thickness ** 3 / 12
-    rho_a = st.density * st.thickness
-    return {"free_period": 2 * np.pi / ((4.730 / st.length) ** 2 * np.sqrt(ei / rho_a)),
-            "clamped_frequency": 1.875 ** 2 * np.sqrt(ei / (rho_a * st.length ** 4)) / (2 * np.pi),
-            "static": rho_a * GX * st.length ** 4 / (8 * ei)}
+    return float((st.euler_bernoulli(GX)["free_period"] * frequencies(K, M, 4)[3]) ** 2)
 
 
 def report(st, K, M, f, xy, nx) -> list[str]:
-    eb = _eb(st)
+    eb = st.euler_bernoulli(GX)
     ff = frequencies(K, M, 4)          # three rigid-body modes, then the first bending mode
     free = np.flatnonzero(np.repeat(xy[:, 1] > 0.0, 2))
     u = np.zeros(len(f))
@@ -126,7 +118,7 @@ def report(st, K, M, f, xy, nx) -> list[str]:
             f"{1e3 * tip:.3f} mm = {tip / eb['static']:.3f} x Euler-Bernoulli "
             f"({1e3 * eb['static']:.3f} mm)",
             f"{st.name}: clamped-free first frequency {fc[0]:.3f} Hz (Euler-Bernoulli "
-            f"{eb['clamped_frequency']:.3f} Hz)"]
+            f"{1 / eb['clamped_period']:.3f} Hz)"]
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ plate_fem.py (finite-element continuum): dimensions and material as in the confi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -23,6 +24,16 @@ class Structure:
     def plane_strain_modulus(self) -> float:
         """E / (1 - nu^2): the bending modulus of a 2D (plane-strain) plate."""
         return self.young / (1.0 - self.poisson ** 2)
+
+    def euler_bernoulli(self, gx: float) -> dict[str, float]:
+        """Beam theory with the plane-strain modulus: first free-free period (beta L = 4.730),
+        first clamped-free period (1.875), static tip deflection under a lateral body force gx."""
+        ei = self.plane_strain_modulus * self.thickness ** 3 / 12
+        rho_a = self.density * self.thickness
+        return {"free_period": 2 * math.pi / ((4.730 / self.length) ** 2 * math.sqrt(ei / rho_a)),
+                "clamped_period": 2 * math.pi / (1.875 ** 2
+                                                 * math.sqrt(ei / (rho_a * self.length ** 4))),
+                "static": rho_a * gx * self.length ** 4 / (8 * ei)}
 
 
 def _from_moduli(name, length, thickness, density, bulk, shear, dt, dx_full) -> Structure:
