@@ -189,7 +189,7 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
                              squeeze=False)
     # one run: the legend inside; several: below each panel, so that no curve is hidden
     legend = ({"fontsize": 7} if len(runs) == 1 else
-              {"fontsize": 7, "loc": "upper center", "bbox_to_anchor": (0.5, -0.14), "ncol": 1,
+              {"fontsize": 7, "loc": "upper center", "bbox_to_anchor": (0.5, -0.2), "ncol": 1,
                "frameon": False})
     styles = [("k", "-")] + [(c, "--") for c in ("tab:purple", "tab:brown", "tab:olive",
                                                  "tab:cyan", "tab:pink")] * 4
