@@ -4,6 +4,9 @@
 # geometry, water, walls, CD-FSIT - is the same. The solid-solid pairs of momentum,
 # velocity_gradient, jaumann and artificial_stress are replaced by total_lagrangian; fluid-solid
 # pairs still use Eq 12 with the gate's pressure. See configs/elastic_plate_impact_tl.yaml.
+# With the hourglass control (alpha = 30) the gate's free-free bending frequency is within 1 % of
+# a finite-element continuum (docs/validation.md); it then opens 16 % less than the experiment,
+# like the coupled solvers with verified structural models.
 title: "Dam break through an elastic gate, total-Lagrangian gate (Antoci et al. 2007; Liu, Shao & Li 2013, 3.2)"
 dx: 0.001
 case:

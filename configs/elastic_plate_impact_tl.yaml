@@ -1,8 +1,9 @@
 # The elastic-plate case of configs/elastic_plate_impact.yaml with the total-Lagrangian solid
 # (term total_lagrangian; not in Liu, Shao & Li 2013): the plate's stress comes from its
 # deformation gradient in the initial configuration instead of the Jaumann rate (Eq 5-7), which
-# makes the 6-particle-thick plate stiffer in bending, closer to the continuum (docs/validation.md,
-# "stiffness of a thin SPH solid"). Everything else - geometry, water, walls, CD-FSIT - is the
+# makes the 6-particle-thick plate stiffer in bending, closer to the continuum; with its hourglass
+# control (alpha = 30) the plate's free-free bending frequency is within 1 % of a finite-element
+# continuum (docs/validation.md, "stiffness of a thin SPH solid"). Everything else - geometry, water, walls, CD-FSIT - is the
 # same. The solid-solid pairs of momentum, velocity_gradient, jaumann and artificial_stress are
 # replaced by total_lagrangian; fluid-solid pairs still use Eq 12 with the plate's pressure.
 title: "Dam break onto an elastic plate, total-Lagrangian plate (Idelsohn et al. 2008; Liu, Shao & Li 2013, 3.3)"
