@@ -13,6 +13,7 @@ displacement fields are reproduced exactly at every particle, surface included
     E     = (F^T F - I) / 2,   S = lambda tr(E) I + 2 mu E,   P = F S   (Saint Venant-Kirchhoff,
                                                                      plane strain; stage boundary)
     dv_i/dt = sum_j V_j / rho0_i (P_i B_i + P_j B_j) grad W(X_ij)    (stage interaction)
+              + hourglass control (after Ganzenmueller 2015, parameter ``hourglass``, below)
 
 with V_j = m_j / rho0_j, lambda = K - 2G/3, mu = G (K = rho0 c0^2 and G from the material). The
 pair force is antisymmetric: momentum is conserved exactly. Rigid rotations give E = 0 and no
@@ -215,7 +216,7 @@ class TotalLagrangian(_TotalLagrangianTerm):
 
     name = "total_lagrangian"
     stage = "interaction"
-    reads = ("PK1", "B0", "F", "x0", "m", "rho0", "c0", "G", "group")
+    reads = ("PK1", "B0", "F", "x0", "m", "rho0", "G", "group")
     accumulates = ("a",)
     companions = (TotalLagrangianCorrection, TotalLagrangianStress)
     pair = staticmethod(_force_pair)
