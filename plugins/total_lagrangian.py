@@ -127,7 +127,7 @@ def _stress_finish(i, s, f, c):
 
 @numba.njit(inline="always")
 def _force_pair(i, j, xij, yij, r, w, gx, gy, f, c):
-    g0x, g0y, _, _ = _grad0(i, j, f, c)
+    g0x, g0y, dx0, dy0 = _grad0(i, j, f, c)
     P = f.PK1
     B = f.B0
     m00 = (P[i, 0] * B[i, 0] + P[i, 1] * B[i, 2]) + (P[j, 0] * B[j, 0] + P[j, 1] * B[j, 2])
@@ -138,22 +138,20 @@ def _force_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     ax = k * (m00 * g0x + m01 * g0y)
     ay = k * (m10 * g0x + m11 * g0y)
     if c.hourglass > 0.0 and (g0x != 0.0 or g0y != 0.0) and r > 0.0:
-        ax, ay = _hourglass(i, j, xij, yij, r, ax, ay, k, f, c)
+        ax, ay = _hourglass(i, j, xij, yij, r, dx0, dy0, ax, ay, k, f, c)
     return (ax, ay)
 
 
 @numba.njit(inline="always")
-def _hourglass(i, j, xij, yij, r, ax, ay, k, f, c):
+def _hourglass(i, j, xij, yij, r, dx, dy, ax, ay, k, f, c):
     """Hourglass control of Ganzenmueller (2015): the deformation gradients predict the pair's
     separation x_i - x_j = F (X_i - X_j); a spring along the current separation acts on the
     misfit s = ((F_i + F_j) X_ij - 2 x_ij) . x_ij / r, seen from both ends. Zero for affine
-    motion (F exact), antisymmetric in i, j (momentum conserved)."""
-    dx = f.x0[i, 0] - f.x0[j, 0]
-    dy = f.x0[i, 1] - f.x0[j, 1]
+    motion (F exact), antisymmetric in i, j (momentum conserved). (dx, dy) = X_i - X_j."""
     r02 = dx * dx + dy * dy
-    Fi = f.F
-    px = (Fi[i, 0] + Fi[j, 0]) * dx + (Fi[i, 1] + Fi[j, 1]) * dy - 2.0 * xij
-    py = (Fi[i, 2] + Fi[j, 2]) * dx + (Fi[i, 3] + Fi[j, 3]) * dy - 2.0 * yij
+    F = f.F
+    px = (F[i, 0] + F[j, 0]) * dx + (F[i, 1] + F[j, 1]) * dy - 2.0 * xij
+    py = (F[i, 2] + F[j, 2]) * dx + (F[i, 3] + F[j, 3]) * dy - 2.0 * yij
     s = (px * xij + py * yij) / r
     if c.kernel == 0.0:
         w = cubic_w(math.sqrt(r02), c.h)

@@ -21,9 +21,9 @@ def block(seed, jitter=0.25, n=12):
     return x0, rng
 
 
-def deformed(x0, x, rho=None):
+def deformed(x0, x, rho=None, terms=TERMS):
     """A simulation whose bodies start at x0 (the reference), moved to x, rates evaluated."""
-    cfg = hydrosph.load_config(base_config(TERMS))
+    cfg = hydrosph.load_config(base_config(terms))
     sim = Simulation(cfg, bodies=[hydrosph.Body("b", "solid", x0, rho=rho)])
     sim.store.arrays["x"][...] = x
     sim.evaluate()
@@ -157,12 +157,7 @@ def test_third_term_of_a_pass_keeps_its_row_restriction():
 
 
 def hourglass_sim(x0, x, alpha):
-    terms = dict(TERMS, total_lagrangian={"hourglass": alpha})
-    sim = Simulation(hydrosph.load_config(base_config(terms)),
-                     bodies=[hydrosph.Body("b", "solid", x0)])
-    sim.store.arrays["x"][...] = x
-    sim.evaluate()
-    return sim.store.arrays
+    return deformed(x0, x, terms=dict(TERMS, total_lagrangian={"hourglass": alpha})).store.arrays
 
 
 def test_hourglass_control_matches_naive_reference_and_conserves_momentum():
@@ -217,14 +212,8 @@ def test_default_hourglass_control_gives_the_continuum_bending_frequency(structu
     import plate_fem
     s = cantilever.STRUCTURES[structure]
     continuum = plate_fem.stiffness_ratio(s, elements=(3, 20))
-    theory, period = cantilever.free_free(s, s.dx_full, 0.0, 1, "tl",
-                                          hourglass=hydrosph_default_hourglass())
+    theory, period = cantilever.free_free(s, s.dx_full, 0.0, 1, "tl")    # the term's default
     ratio = (theory / period) ** 2
     assert abs(ratio / continuum - 1.0) < 0.02, (ratio, continuum)
     theory, period = cantilever.free_free(s, s.dx_full, 0.0, 1, "tl", hourglass=0.0)
     assert (theory / period) ** 2 < 0.85 * continuum
-
-
-def hydrosph_default_hourglass():
-    from hydrosph.plugins.total_lagrangian import TotalLagrangianParams
-    return TotalLagrangianParams().hourglass

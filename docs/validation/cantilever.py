@@ -45,15 +45,17 @@ import numpy as np
 
 import hydrosph
 from hydrosph.plugins.cases.tanks import block
+from hydrosph.plugins.total_lagrangian import TotalLagrangianParams
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from structures import STRUCTURES, Structure  # noqa: E402
 
 GX = 10.0            # lateral body force of the clamped test [m s-2]
 PERIODS = 6.0        # free-free run length in periods of the Euler-Bernoulli first mode
+HOURGLASS = TotalLagrangianParams().hourglass     # the term's default alpha
 
 
-def solid_terms(solid: str, min_det: float | None, hourglass: float = 30.0) -> dict:
+def solid_terms(solid: str, min_det: float | None, hourglass: float = HOURGLASS) -> dict:
     """The solid terms of configs/elastic_plate_impact.yaml (``ul``: the paper's updated-
     Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian)."""
     common = {"eos": {}, "continuity": {}, "artificial_viscosity": {"alpha": 1.0, "beta": 1.0}}
@@ -76,7 +78,7 @@ def _config(s: Structure, dx: float, t_end: float, probe_every: float, terms: di
 
 
 def run(s: Structure, dx: float, t_end: float, min_det: float | None, threads: int | None,
-        solid: str = "ul", hourglass: float = 30.0):
+        solid: str = "ul", hourglass: float = HOURGLASS):
     """Clamped (3 fixed rows below y = 0), lateral body force GX from t = 0: tip x(t)."""
     x = block(-s.thickness / 2, s.thickness / 2, -3 * dx, s.length, dx)
     terms = dict(solid_terms(solid, min_det, hourglass), gravity={"gx": GX, "gy": 0.0})
@@ -87,7 +89,7 @@ def run(s: Structure, dx: float, t_end: float, min_det: float | None, threads: i
 
 
 def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
-              solid: str = "ul", hourglass: float = 30.0) -> tuple[float, float]:
+              solid: str = "ul", hourglass: float = HOURGLASS) -> tuple[float, float]:
     """Free-free first bending mode: (Euler-Bernoulli period, measured period)."""
     x = block(-s.thickness / 2, s.thickness / 2, 0.0, s.length, dx)
     beta, sigma = 4.730 / s.length, 0.9825
@@ -138,7 +140,7 @@ def main() -> None:
     ap.add_argument("--solid", choices=("ul", "tl"), default="ul",
                     help="ul: the paper's updated-Lagrangian solid (Eq 5-7, 12); tl: the "
                     "total-Lagrangian solid (term total_lagrangian; --kgc is then ignored)")
-    ap.add_argument("--hourglass", type=float, nargs="+", default=[30.0],
+    ap.add_argument("--hourglass", type=float, nargs="+", default=[HOURGLASS],
                     help="hourglass control coefficients of the total-Lagrangian solid to "
                     "compare (total_lagrangian.hourglass; --solid tl only)")
     a = ap.parse_args()
