@@ -58,7 +58,7 @@ def cmd_plan(args) -> int:
 
 def cmd_compare(args) -> int:
     from .errors import InputError
-    from .validation import compare, plot
+    from .validation import compare, interface_table, plot
 
     runs = [Path(r) for r in args.run]
     for run in runs:
@@ -88,6 +88,10 @@ def cmd_compare(args) -> int:
                     f"{float(ds.probe_time.values[-1]):.3f} s, status {ds.attrs.get('status')}, "
                     f"wall time {float(ds.attrs.get('wall_time_s', 0)):.0f} s)")
             texts.append(info + "\n\n" + table)
+        labels = args.label or [str(run) for run in runs]
+        texts.append("Interface and solid, from the saved frames (min gap: the smallest "
+                     "fluid-solid distance; pair strain: the solid's neighbour pairs):\n\n"
+                     + interface_table(datasets, labels))
         print("\n\n".join(texts))
         if args.table:
             Path(args.table).write_text("\n\n".join(texts) + "\n")

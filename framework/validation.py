@@ -162,6 +162,96 @@ def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
     return "\n".join(lines), rows
 
 
+def _materials(ds) -> dict[str, dict]:
+    """The run's materials (name -> settings) from the config stored with it."""
+    import yaml
+
+    return yaml.safe_load(ds.attrs["config"]).get("materials") or {}
+
+
+def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """Distance from each point of ``a`` (n, 2) to the nearest point of ``b`` (m, 2)."""
+    out = np.empty(len(a))
+    for k in range(0, len(a), chunk):
+        d = a[k:k + chunk, None, :] - b[None, :, :]
+        out[k:k + chunk] = np.sqrt((d * d).sum(-1).min(axis=1))
+    return out
+
+
+def interface(ds) -> dict[str, float]:
+    """What the fluid-solid interface and the solid did, from a run's saved frames.
+
+    * ``min_gap`` - the smallest fluid-solid particle distance over all frames, in units of dx
+      (the soft repulsion of Eq 27-30 acts within dx; water inside the solid shows up as a gap
+      well below 0.5), and ``t_min_gap`` [s], the frame where it occurs;
+    * ``inside`` - the most fluid particles closer than 0.5 dx to a solid particle in any frame;
+    * ``rho_interface`` - the time average of the mean relative density rho/rho0 - 1 of the
+      fluid particles within 1.5 dx of the solid, and ``rho_fluid`` the same for all fluid
+      particles (Eq 11 against Eq 31 shows up as a difference between the two);
+    * ``pair_strain`` - the largest strain ||r|/|r0| - 1| (stretch or compression) of the
+      solid's initial nearest and diagonal neighbour pairs (a tear: of order 1 or more), and
+      ``t_pair_strain`` [s].
+    Frames are the run's ``time`` records (``output.every``); NaN where the run has no fluid or
+    no solid."""
+    materials = _materials(ds)
+    types = {name: m.get("type", "") for name, m in materials.items()}
+    mat = ds.material.values
+    fluid = np.isin(mat, [m for m, t in types.items() if t == "fluid"])
+    solid = np.isin(mat, [m for m, t in types.items() if t in ("elastic_solid", "solid")])
+    dx = float(ds.attrs["dx"])
+    out = {k: float("nan") for k in ("min_gap", "t_min_gap", "inside", "rho_interface",
+                                      "rho_fluid", "pair_strain", "t_pair_strain")}
+    if not solid.any():
+        return out
+    x = ds.position.values  # (time, particle, space)
+    times = ds.time.values
+    s0 = x[0][solid]
+    d0 = np.sqrt(((s0[:, None, :] - s0[None, :, :]) ** 2).sum(-1))
+    ia, ib = np.nonzero(np.triu((d0 > 0) & (d0 < 1.5 * dx)))
+    strain = np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / d0[ia, ib] - 1.0).max())
+                       for xs in (frame[solid] for frame in x)])
+    k = int(np.argmax(strain))
+    out.update(pair_strain=float(strain[k]), t_pair_strain=float(times[k]))
+    if not fluid.any():
+        return out
+    rho = ds.density.values
+    rho0 = np.array([float(materials[m]["density"]) for m in mat])
+    gaps, inside, r_int, r_all = [], [], [], []
+    for f in range(len(times)):
+        xf, xs = x[f][fluid], x[f][solid]
+        lo, hi = xs.min(axis=0) - 2 * dx, xs.max(axis=0) + 2 * dx
+        near = np.all((xf >= lo) & (xf <= hi), axis=1)
+        rel = rho[f][fluid] / rho0[fluid] - 1.0
+        r_all.append(float(rel.mean()))
+        if not near.any():
+            gaps.append(np.inf), inside.append(0), r_int.append(np.nan)
+            continue
+        d = _nearest(xf[near], xs) / dx
+        gaps.append(float(d.min()))
+        inside.append(int((d < 0.5).sum()))
+        band = d < 1.5
+        r_int.append(float(rel[near][band].mean()) if band.any() else np.nan)
+    k = int(np.argmin(gaps))
+    out.update(min_gap=float(gaps[k]), t_min_gap=float(times[k]), inside=float(max(inside)),
+               rho_interface=float(np.nanmean(r_int)) if np.isfinite(r_int).any() else np.nan,
+               rho_fluid=float(np.mean(r_all)))
+    return out
+
+
+def interface_table(runs: list, labels: list[str]) -> str:
+    """A markdown table of :func:`interface` for several runs."""
+    lines = ["| run | min fluid-solid gap [dx] (t [s]) | fluid within 0.5 dx | "
+             "interface fluid rho/rho0 - 1 | all fluid rho/rho0 - 1 | "
+             "largest solid pair strain (t [s]) |",
+             "|---|---|---|---|---|---|"]
+    for ds, label in zip(runs, labels):
+        m = interface(ds)
+        lines.append(f"| {label} | {m['min_gap']:.2f} ({m['t_min_gap']:.2f}) | {m['inside']:.0f} | "
+                     f"{1e3 * m['rho_interface']:+.2f} ‰ | {1e3 * m['rho_fluid']:+.2f} ‰ | "
+                     f"{m['pair_strain']:.2f} ({m['t_pair_strain']:.2f}) |")
+    return "\n".join(lines)
+
+
 def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> Path:
     """A figure like the paper's Fig 7 (gate: dx and dy) or Fig 11 (plate: dx).
 

@@ -90,3 +90,29 @@ def test_rigid_rotation_creates_no_deviatoric_stress():
                         np.tile([3e4, 1e4, -2e4], (len(x), 1)), np.full(len(x), 1e6))
     np.testing.assert_allclose(d[corrected], ref[corrected], atol=1e-6 * np.abs(ref).max())
     np.testing.assert_allclose(d[corrected, 0] + d[corrected, 2], 0.0, atol=1e-6 * np.abs(ref).max())
+
+
+def test_interface_diagnostics_on_a_hand_made_run():
+    """Two solid particles one dx apart and a fluid particle; in the second frame the solid pair
+    is stretched by 10 % and the fluid particle sits 0.3 dx from the solid."""
+    import xarray as xr
+    import yaml
+
+    from hydrosph.validation import interface
+
+    dx = 0.01
+    cfg = {"materials": {"water": {"type": "fluid", "density": 1000.0},
+                         "rubber": {"type": "elastic_solid", "density": 1100.0}}}
+    pos = np.array([[[0.0, 0.0], [dx, 0.0], [0.0, 3 * dx]],
+                    [[0.0, 0.0], [1.1 * dx, 0.0], [1.1 * dx, 0.3 * dx]]])
+    rho = np.array([[1100.0, 1100.0, 1000.0], [1100.0, 1100.0, 1002.0]])
+    ds = xr.Dataset({"position": (("time", "particle", "space"), pos),
+                     "density": (("time", "particle"), rho)},
+                    coords={"time": [0.0, 0.5], "material": ("particle", ["rubber", "rubber", "water"])},
+                    attrs={"dx": dx, "config": yaml.safe_dump(cfg)})
+    m = interface(ds)
+    assert m["min_gap"] == pytest.approx(0.3) and m["t_min_gap"] == 0.5
+    assert m["inside"] == 1
+    assert m["pair_strain"] == pytest.approx(0.1) and m["t_pair_strain"] == 0.5
+    assert m["rho_fluid"] == pytest.approx(0.001)          # mean of 0 and 2 per mille
+    assert m["rho_interface"] == pytest.approx(0.002)      # only the second frame is within 1.5 dx

@@ -117,6 +117,27 @@ def test_no_fluid_inside_the_gate(gate):
         assert dist > 0.4 * dx
 
 
+def test_interface_diagnostics_match_a_brute_force_count(gate):
+    """hydrosph.validation.interface (printed by `compare`) against the direct computation."""
+    from hydrosph.validation import interface
+
+    m = interface(gate)
+    dx = float(gate.attrs["dx"])
+    gaps, inside = [], []
+    for k in range(gate.sizes["time"]):
+        fr = gate.isel(time=k)
+        solid = fr.position.values[(fr.material == "rubber").values]
+        water = fr.position.values[(fr.material == "water").values]
+        d = np.sqrt(((water[:, None, :] - solid[None, :, :]) ** 2).sum(-1)).min(axis=1) / dx
+        gaps.append(d.min())
+        inside.append((d < 0.5).sum())
+    assert m["min_gap"] == pytest.approx(min(gaps), rel=1e-12)
+    assert m["t_min_gap"] == pytest.approx(float(gate.time[int(np.argmin(gaps))]))
+    assert m["inside"] == max(inside) == 0
+    assert 0 < m["pair_strain"] < 0.5                       # bends, does not tear
+    assert abs(m["rho_interface"]) < 0.01 and abs(m["rho_fluid"]) < 0.01
+
+
 def test_reference_copy_is_identical_to_shared():
     shared = ROOT.parent / "shared" / "reference"
     copy = ROOT / "docs" / "validation" / "reference"
@@ -145,8 +166,9 @@ def test_compare_prints_the_table_and_writes_table_and_plot(gate, tmp_path, caps
     assert _cli(*args) == 0
     out = capsys.readouterr().out
     assert "experiment (Antoci 2007), digitisation A" in out and "| dy |" in out
-    assert table.read_text().strip().endswith("comparisons. Onset: first time |d| > 1 mm "
-                                              "(coarse for sparse references).")
+    text = table.read_text()
+    assert "comparisons. Onset: first time |d| > 1 mm (coarse for sparse references)." in text
+    assert "Interface and solid, from the saved frames" in text and f"| {path} | " in text
     if "--plot" in args:
         assert (tmp_path / "gate.png").stat().st_size > 10_000
     assert _cli(*args) == 2                  # never overwrites without --overwrite
@@ -160,6 +182,7 @@ def test_compare_overlays_several_runs_with_labels(gate, tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.count("| dx | experiment (Antoci 2007), digitisation A |") == 2
     assert out.startswith("kgc on: ") and "\nkgc off: " in out
+    assert "\n| kgc on | " in out and "\n| kgc off | " in out   # the interface table, one row each
     try:
         import matplotlib  # noqa: F401
     except ImportError:
