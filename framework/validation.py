@@ -178,6 +178,33 @@ def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
     return out
 
 
+def _pressure_noise(x: np.ndarray, p: np.ndarray, radius: float) -> np.ndarray:
+    """p_i minus the value at x_i of the least-squares plane through its neighbours' pressures
+    (neighbours within ``radius``; NaN with fewer than 6 or a degenerate stencil). A plane, not
+    a mean, so that one-sided stencils (free surface, interface) in a pressure gradient give no
+    bias: only the particle-to-particle oscillation remains."""
+    from .neighbours import NeighbourList
+
+    nl = NeighbourList(radius, 0.0)
+    nl.build(np.ascontiguousarray(x))
+    out = np.full(len(p), np.nan)
+    counts = np.diff(nl.start)
+    ok = counts >= 6
+    if not nl.nbr.size or not ok.any():
+        return out
+    owner = np.repeat(np.arange(len(p)), counts)
+    d = x[nl.nbr] - x[owner]
+    cols = np.stack([np.ones(len(d)), d[:, 0], d[:, 1]], axis=1)  # plane a + b.(x_j - x_i)
+    sel = np.repeat(ok, counts)
+    first = np.concatenate([[0], np.cumsum(counts[ok])[:-1]])  # segment starts among sel rows
+    A = np.add.reduceat(np.einsum("ki,kj->kij", cols[sel], cols[sel]), first, axis=0)
+    B = np.add.reduceat(cols[sel] * p[nl.nbr][sel, None], first, axis=0)
+    good = np.linalg.cond(A) < 1e10  # collinear neighbours: no plane
+    idx = np.flatnonzero(ok)[good]
+    out[idx] = p[idx] - np.linalg.solve(A[good], B[good][..., None])[:, 0, 0]
+    return out
+
+
 def interface(ds) -> dict[str, float]:
     """What the fluid-solid interface and the solid did, from a run's saved frames.
 
@@ -188,6 +215,11 @@ def interface(ds) -> dict[str, float]:
     * ``rho_interface`` - the time average of the mean relative density rho/rho0 - 1 of the
       fluid particles within 1.5 dx of the solid, and ``rho_fluid`` the same for all fluid
       particles (Eq 11 against Eq 31 shows up as a difference between the two);
+    * ``p_noise_interface`` [Pa] - the root mean square, over the fluid particles within 1.5 dx
+      of the solid and over the frames, of p_i minus the least-squares plane through the
+      pressures of its fluid neighbours within the kernel support 2h, evaluated at x_i (a
+      particle-to-particle pressure oscillation; a smooth field gives almost zero), and
+      ``p_noise_fluid`` the same over all fluid particles;
     * ``pair_strain`` - the largest strain ||r|/|r0| - 1| (stretch or compression) of the
       solid's initial nearest and diagonal neighbour pairs (a tear: of order 1 or more), and
       ``t_pair_strain`` [s].
@@ -200,7 +232,8 @@ def interface(ds) -> dict[str, float]:
     solid = np.isin(mat, [m for m, t in types.items() if t in ("elastic_solid", "solid")])
     dx = float(ds.attrs["dx"])
     out = {k: float("nan") for k in ("min_gap", "t_min_gap", "inside", "rho_interface",
-                                      "rho_fluid", "pair_strain", "t_pair_strain")}
+                                      "rho_fluid", "p_noise_interface", "p_noise_fluid",
+                                      "pair_strain", "t_pair_strain")}
     if not solid.any():
         return out
     x = ds.position.values  # (time, particle, space)
@@ -216,13 +249,20 @@ def interface(ds) -> dict[str, float]:
         return out
     rho = ds.density.values
     rho0 = np.array([float(materials[m]["density"]) for m in mat])
+    pres = ds.pressure.values if "pressure" in ds else None
+    support = 2.0 * float(ds.attrs.get("h", 1.3 * dx))
     gaps, inside, r_int, r_all = [], [], [], []
+    noise_int, noise_all = [], []  # squared deviations, pooled over the frames
     for f in range(len(times)):
         xf, xs = x[f][fluid], x[f][solid]
         lo, hi = xs.min(axis=0) - 2 * dx, xs.max(axis=0) + 2 * dx
         near = np.all((xf >= lo) & (xf <= hi), axis=1)
         rel = rho[f][fluid] / rho0[fluid] - 1.0
         r_all.append(float(rel.mean()))
+        noise = None
+        if pres is not None:
+            noise = _pressure_noise(xf, pres[f][fluid], support)
+            noise_all.append(noise[np.isfinite(noise)] ** 2)
         if not near.any():
             gaps.append(np.inf), inside.append(0), r_int.append(np.nan)
             continue
@@ -231,10 +271,19 @@ def interface(ds) -> dict[str, float]:
         inside.append(int((d < 0.5).sum()))
         band = d < 1.5
         r_int.append(float(rel[near][band].mean()) if band.any() else np.nan)
+        if noise is not None:
+            nb = noise[near][band]
+            noise_int.append(nb[np.isfinite(nb)] ** 2)
     k = int(np.argmin(gaps))
+
+    def rms(chunks):
+        v = np.concatenate(chunks) if chunks else np.zeros(0)
+        return float(np.sqrt(v.mean())) if v.size else float("nan")
+
     out.update(min_gap=float(gaps[k]), t_min_gap=float(times[k]), inside=float(max(inside)),
                rho_interface=float(np.nanmean(r_int)) if np.isfinite(r_int).any() else np.nan,
-               rho_fluid=float(np.mean(r_all)))
+               rho_fluid=float(np.mean(r_all)),
+               p_noise_interface=rms(noise_int), p_noise_fluid=rms(noise_all))
     return out
 
 
@@ -242,12 +291,13 @@ def interface_table(runs: list, labels: list[str]) -> str:
     """A markdown table of :func:`interface` for several runs."""
     lines = ["| run | min fluid-solid gap [dx] (t [s]) | fluid within 0.5 dx | "
              "interface fluid rho/rho0 - 1 | all fluid rho/rho0 - 1 | "
-             "largest solid pair strain (t [s]) |",
-             "|---|---|---|---|---|---|"]
+             "pressure noise [Pa]: interface, all fluid | largest solid pair strain (t [s]) |",
+             "|---|---|---|---|---|---|---|"]
     for ds, label in zip(runs, labels):
         m = interface(ds)
         lines.append(f"| {label} | {m['min_gap']:.2f} ({m['t_min_gap']:.2f}) | {m['inside']:.0f} | "
                      f"{1e3 * m['rho_interface']:+.2f} ‰ | {1e3 * m['rho_fluid']:+.2f} ‰ | "
+                     f"{m['p_noise_interface']:.0f}, {m['p_noise_fluid']:.0f} | "
                      f"{m['pair_strain']:.2f} ({m['t_pair_strain']:.2f}) |")
     return "\n".join(lines)
 

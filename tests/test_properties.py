@@ -116,3 +116,21 @@ def test_interface_diagnostics_on_a_hand_made_run():
     assert m["pair_strain"] == pytest.approx(0.1) and m["t_pair_strain"] == 0.5
     assert m["rho_fluid"] == pytest.approx(0.001)          # mean of 0 and 2 per mille
     assert m["rho_interface"] == pytest.approx(0.002)      # only the second frame is within 1.5 dx
+
+
+def test_pressure_noise_ignores_a_linear_field_and_sees_a_checkerboard():
+    """The oscillation measure of `compare`: a plane (even on one-sided stencils, as at a free
+    surface) gives zero, a +-1 checkerboard on a lattice gives about 1, collinear stencils NaN."""
+    from hydrosph.validation import _pressure_noise
+
+    dx = 0.01
+    i, j = np.meshgrid(np.arange(30), np.arange(20), indexing="ij")
+    x = np.stack([i.ravel() * dx, j.ravel() * dx], axis=1)
+    plane = 1e3 + 5e4 * x[:, 0] - 9.81e3 * x[:, 1]
+    noise = _pressure_noise(x, plane, 2.6 * dx)
+    assert np.isfinite(noise).all() and np.abs(noise).max() < 1e-8 * 1e3
+    checker = plane + np.where((i + j).ravel() % 2 == 0, 1.0, -1.0)
+    inner = (i.ravel() > 2) & (i.ravel() < 27) & (j.ravel() > 2) & (j.ravel() < 17)
+    assert 0.9 < np.sqrt(np.mean(_pressure_noise(x, checker, 2.6 * dx)[inner] ** 2)) < 1.5
+    line = np.stack([np.arange(20) * dx, np.zeros(20)], axis=1)
+    assert np.isnan(_pressure_noise(line, line[:, 0], 2.6 * dx)).all()

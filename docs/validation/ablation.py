@@ -83,14 +83,15 @@ def table(case: str, variants: list[str], outdir: Path, ref_dir=None) -> str:
 
     head = ("| variant | status, t reached [s] | peak dx [mm] (error) | t peak [s] | peak dy [mm] | "
             "RMS dx [mm] | min fluid-solid gap [dx] | fluid within 0.5 dx | interface fluid "
-            "ρ/ρ0 - 1 | largest solid pair strain | wall [min] |")
+            "ρ/ρ0 - 1 | pressure noise [Pa]: interface (all fluid) | largest solid pair strain | "
+            "wall [min] |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for v in variants:
         path = outdir / f"{case}_{v}.nc"
         if not path.exists():
             path = path.with_suffix(".nc.partial")
         if not path.exists():
-            lines.append(f"| {v} | not run | | | | | | | | | |")
+            lines.append(f"| {v} | not run |" + " |" * (head.count("|") - 3))
             continue
         with xr.open_dataset(path) as ds:
             _, rows = compare(ds, ref_dir)
@@ -103,7 +104,8 @@ def table(case: str, variants: list[str], outdir: Path, ref_dir=None) -> str:
                 f"| {v} | {ds.attrs.get('status', 'running')}, {float(ds.probe_time.values[-1]):.3f} | "
                 f"{1e3 * dx['peak']:.1f} ({100 * dx['peak_error']:+.1f} %) | {dx['t_peak']:.3f} | {dy} | "
                 f"{1e3 * dx['rms']:.2f} | {m['min_gap']:.2f} | {m['inside']:.0f} | "
-                f"{1e3 * m['rho_interface']:+.2f} ‰ | {m['pair_strain']:.2f} | "
+                f"{1e3 * m['rho_interface']:+.2f} ‰ | {m['p_noise_interface']:.0f} "
+                f"({m['p_noise_fluid']:.0f}) | {m['pair_strain']:.2f} | "
                 f"{float(ds.attrs.get('wall_time_s', 0)) / 60:.0f} |")
     refs = "the experiment, digitisation A" if case == "gate" else "PFEM (Idelsohn 2008)"
     notes = [f"Errors and RMS against {refs}, over the run's time span.", "", "Overrides:"]
