@@ -118,6 +118,9 @@ def run_series(ds, case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         raise InputError(f"the run has no probe '{probe}'; probes: "
                          f"{', '.join(map(str, ds.probe.values)) or 'none'}")
     d = ds.probe_displacement.sel(probe=probe).values
+    if d.shape[0] < 2:
+        raise InputError(f"the run has {d.shape[0]} probe record(s), too few to compare (a run "
+                         f"that has just started?); wait for more or lower output.probe_every")
     return ds.probe_time.values, {"dx": d[:, 0], "dy": d[:, 1]}
 
 

@@ -2,7 +2,7 @@
 and plate cases: run each variant of a config and tabulate what changes.
 
     python docs/validation/ablation.py --case gate --t-end 0.2 --out runs/ablation --jobs 2
-    python docs/validation/ablation.py --case plate --t-end 0.35 --out runs/ablation --jobs 2
+    python docs/validation/ablation.py --case plate --t-end 0.3 --out runs/ablation --jobs 2
     python docs/validation/ablation.py --case gate --out runs/ablation --table-only
 
 Variants (each one `hydrosph run CONFIG --set ...`; the overrides are printed with the table):
@@ -79,6 +79,7 @@ def run_all(case: str, variants: list[str], outdir: Path, t_end, jobs: int, extr
 def table(case: str, variants: list[str], outdir: Path, ref_dir=None) -> str:
     import xarray as xr
 
+    from hydrosph.errors import InputError
     from hydrosph.validation import compare, interface
 
     head = ("| variant | status, t reached [s] | peak dx [mm] (error) | t peak [s] | peak dy [mm] | "
@@ -94,7 +95,11 @@ def table(case: str, variants: list[str], outdir: Path, ref_dir=None) -> str:
             lines.append(f"| {v} | not run |" + " |" * (head.count("|") - 3))
             continue
         with xr.open_dataset(path) as ds:
-            _, rows = compare(ds, ref_dir)
+            try:
+                _, rows = compare(ds, ref_dir)
+            except InputError as exc:  # a run that has just started
+                lines.append(f"| {v} | {exc} |" + " |" * (head.count("|") - 3))
+                continue
             first = {c: next(r for r in rows if r["component"] == c and r["target"])
                      for c in ("dx", "dy") if any(r["component"] == c and r["target"] for r in rows)}
             m = interface(ds)

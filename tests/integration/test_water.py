@@ -138,6 +138,15 @@ def test_interface_diagnostics_match_a_brute_force_count(gate):
     assert abs(m["rho_interface"]) < 0.01 and abs(m["rho_fluid"]) < 0.01
 
 
+def test_compare_refuses_a_run_without_probe_records(gate):
+    """A run that has just started (its .partial file holds no probe record yet)."""
+    from hydrosph.errors import InputError
+    from hydrosph.validation import compare
+
+    with pytest.raises(InputError, match="too few to compare"):
+        compare(gate.isel(probe_time=slice(0, 1)))
+
+
 def test_reference_copy_is_identical_to_shared():
     shared = ROOT.parent / "shared" / "reference"
     copy = ROOT / "docs" / "validation" / "reference"
