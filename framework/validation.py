@@ -181,6 +181,17 @@ def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
     return out
 
 
+def _pairs(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i < j) of points closer than ``radius``, from the cell-list search."""
+    from .neighbours import NeighbourList
+
+    nl = NeighbourList(radius, 0.0)
+    nl.build(np.ascontiguousarray(x))
+    i = np.repeat(np.arange(len(x)), np.diff(nl.start))
+    keep = i < nl.nbr
+    return i[keep], nl.nbr[keep]
+
+
 def _pressure_noise(x: np.ndarray, p: np.ndarray, radius: float) -> np.ndarray:
     """p_i minus the value at x_i of the least-squares plane through its neighbours' pressures
     (neighbours within ``radius``; NaN with fewer than 6 or a degenerate stencil). A plane, not
@@ -241,11 +252,10 @@ def interface(ds) -> dict[str, float]:
         return out
     x = ds.position.values  # (time, particle, space)
     times = ds.time.values
-    s0 = x[0][solid]
-    d0 = np.sqrt(((s0[:, None, :] - s0[None, :, :]) ** 2).sum(-1))
-    ia, ib = np.nonzero(np.triu((d0 > 0) & (d0 < 1.5 * dx)))
-    strain = np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / d0[ia, ib] - 1.0).max())
-                       for xs in (frame[solid] for frame in x)])
+    ia, ib = _pairs(x[0][solid], 1.5 * dx)  # the initial nearest and diagonal neighbours
+    r0 = np.sqrt(((x[0][solid][ia] - x[0][solid][ib]) ** 2).sum(-1))
+    strain = np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / r0 - 1.0).max())
+                       if ia.size else 0.0 for xs in (frame[solid] for frame in x)])
     k = int(np.argmax(strain))
     out.update(pair_strain=float(strain[k]), t_pair_strain=float(times[k]))
     if not fluid.any():
@@ -266,8 +276,10 @@ def interface(ds) -> dict[str, float]:
         if pres is not None:
             noise = _pressure_noise(xf, pres[f][fluid], support)
             noise_all.append(noise[np.isfinite(noise)] ** 2)
-        if not near.any():
-            gaps.append(np.inf), inside.append(0), r_int.append(np.nan)
+        if not near.any():  # no fluid near the solid in this frame
+            gaps.append(np.inf)
+            inside.append(0)
+            r_int.append(np.nan)
             continue
         d = _nearest(xf[near], xs) / dx
         gaps.append(float(d.min()))
