@@ -124,11 +124,15 @@ def run_series(ds, case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return ds.probe_time.values, {"dx": d[:, 0], "dy": d[:, 1]}
 
 
-def case_type(ds) -> str:
+def _stored_config(ds) -> dict:
+    """The config the run was made with (stored in its ``config`` attribute)."""
     import yaml
 
-    cfg = yaml.safe_load(ds.attrs["config"])
-    return (cfg.get("case") or {}).get("type", "")
+    return yaml.safe_load(ds.attrs["config"]) or {}
+
+
+def case_type(ds) -> str:
+    return (_stored_config(ds).get("case") or {}).get("type", "")
 
 
 def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
@@ -165,13 +169,6 @@ def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
     return "\n".join(lines), rows
 
 
-def _materials(ds) -> dict[str, dict]:
-    """The run's materials (name -> settings) from the config stored with it."""
-    import yaml
-
-    return yaml.safe_load(ds.attrs["config"]).get("materials") or {}
-
-
 def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
     """Distance from each point of ``a`` (n, 2) to the nearest point of ``b`` (m, 2)."""
     out = np.empty(len(a))
@@ -181,15 +178,22 @@ def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
     return out
 
 
-def _pairs(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs (i < j) of points closer than ``radius``, from the cell-list search."""
+def _neighbour_rows(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every (i, j) of points closer than ``radius`` from the cell-list search, both ways, grouped
+    by i: (i, j, neighbour count of each point)."""
     from .neighbours import NeighbourList
 
     nl = NeighbourList(radius, 0.0)
     nl.build(np.ascontiguousarray(x))
-    i = np.repeat(np.arange(len(x)), np.diff(nl.start))
-    keep = i < nl.nbr
-    return i[keep], nl.nbr[keep]
+    counts = np.diff(nl.start)
+    return np.repeat(np.arange(len(x)), counts), nl.nbr, counts
+
+
+def _pairs(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i < j) of points closer than ``radius``."""
+    i, j, _ = _neighbour_rows(x, radius)
+    keep = i < j
+    return i[keep], j[keep]
 
 
 def _pressure_noise(x: np.ndarray, p: np.ndarray, radius: float) -> np.ndarray:
@@ -197,22 +201,17 @@ def _pressure_noise(x: np.ndarray, p: np.ndarray, radius: float) -> np.ndarray:
     (neighbours within ``radius``; NaN with fewer than 6 or a degenerate stencil). A plane, not
     a mean, so that one-sided stencils (free surface, interface) in a pressure gradient give no
     bias: only the particle-to-particle oscillation remains."""
-    from .neighbours import NeighbourList
-
-    nl = NeighbourList(radius, 0.0)
-    nl.build(np.ascontiguousarray(x))
+    owner, nbr, counts = _neighbour_rows(x, radius)
     out = np.full(len(p), np.nan)
-    counts = np.diff(nl.start)
     ok = counts >= 6
-    if not nl.nbr.size or not ok.any():
+    if not nbr.size or not ok.any():
         return out
-    owner = np.repeat(np.arange(len(p)), counts)
-    d = x[nl.nbr] - x[owner]
+    d = x[nbr] - x[owner]
     cols = np.stack([np.ones(len(d)), d[:, 0], d[:, 1]], axis=1)  # plane a + b.(x_j - x_i)
     sel = np.repeat(ok, counts)
     first = np.concatenate([[0], np.cumsum(counts[ok])[:-1]])  # segment starts among sel rows
     A = np.add.reduceat(np.einsum("ki,kj->kij", cols[sel], cols[sel]), first, axis=0)
-    B = np.add.reduceat(cols[sel] * p[nl.nbr][sel, None], first, axis=0)
+    B = np.add.reduceat(cols[sel] * p[nbr][sel, None], first, axis=0)
     good = np.linalg.cond(A) < 1e10  # collinear neighbours: no plane
     idx = np.flatnonzero(ok)[good]
     out[idx] = p[idx] - np.linalg.solve(A[good], B[good][..., None])[:, 0, 0]
@@ -239,7 +238,7 @@ def interface(ds) -> dict[str, float]:
       ``t_pair_strain`` [s].
     Frames are the run's ``time`` records (``output.every``); NaN where the run has no fluid or
     no solid."""
-    materials = _materials(ds)
+    materials = _stored_config(ds).get("materials") or {}
     types = {name: m.get("type", "") for name, m in materials.items()}
     mat = ds.material.values
     fluid = np.isin(mat, [m for m, t in types.items() if t == "fluid"])
@@ -252,8 +251,9 @@ def interface(ds) -> dict[str, float]:
         return out
     x = ds.position.values  # (time, particle, space)
     times = ds.time.values
-    ia, ib = _pairs(x[0][solid], 1.5 * dx)  # the initial nearest and diagonal neighbours
-    r0 = np.sqrt(((x[0][solid][ia] - x[0][solid][ib]) ** 2).sum(-1))
+    s0 = x[0][solid]
+    ia, ib = _pairs(s0, 1.5 * dx)  # the initial nearest and diagonal neighbours
+    r0 = np.sqrt(((s0[ia] - s0[ib]) ** 2).sum(-1))
     strain = np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / r0 - 1.0).max())
                        if ia.size else 0.0 for xs in (frame[solid] for frame in x)])
     k = int(np.argmax(strain))

@@ -58,19 +58,20 @@ def command(case: str, variant: str, out: Path, t_end: float | None, threads: in
 def run_all(case: str, variants: list[str], outdir: Path, t_end, jobs: int, extra) -> None:
     threads = 1 if jobs > 1 else None  # two jobs with 2 OpenMP threads each stall each other
     todo = [v for v in variants if not (outdir / f"{case}_{v}.nc").exists()]
-    running: list[tuple[str, subprocess.Popen, float]] = []
+    running = []  # (variant, process, its log file, start time)
     while todo or running:
         while todo and len(running) < jobs:
             v = todo.pop(0)
-            out = outdir / f"{case}_{v}.nc"
+            cmd = command(case, v, outdir / f"{case}_{v}.nc", t_end, threads, extra)
             log = open(outdir / f"{case}_{v}.log", "w")
-            cmd = command(case, v, out, t_end, threads, extra)
             print(f"start {v}: {' '.join(cmd[2:])}", flush=True)
-            running.append((v, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), time.time()))
+            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
+            running.append((v, proc, log, time.time()))
         time.sleep(5)
         for item in list(running):
-            v, proc, t0 = item
+            v, proc, log, t0 = item
             if proc.poll() is not None:
+                log.close()
                 print(f"done {v}: exit {proc.returncode} after {(time.time() - t0) / 60:.1f} min",
                       flush=True)
                 running.remove(item)
@@ -86,22 +87,25 @@ def table(case: str, variants: list[str], outdir: Path, ref_dir=None) -> str:
             "RMS dx [mm] | min fluid-solid gap [dx] | fluid within 0.5 dx | interface fluid "
             "ρ/ρ0 - 1 | pressure noise [Pa]: interface (all fluid) | largest solid pair strain | "
             "wall [min] |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    ncol = head.count("|") - 1
+    lines = [head, "|" + "---|" * ncol]
     for v in variants:
         path = outdir / f"{case}_{v}.nc"
         if not path.exists():
             path = path.with_suffix(".nc.partial")
         if not path.exists():
-            lines.append(f"| {v} | not run |" + " |" * (head.count("|") - 3))
+            lines.append(f"| {v} | not run |" + " |" * (ncol - 2))
             continue
         with xr.open_dataset(path) as ds:
             try:
                 _, rows = compare(ds, ref_dir)
             except InputError as exc:  # a run that has just started
-                lines.append(f"| {v} | {exc} |" + " |" * (head.count("|") - 3))
+                lines.append(f"| {v} | {exc} |" + " |" * (ncol - 2))
                 continue
-            first = {c: next(r for r in rows if r["component"] == c and r["target"])
-                     for c in ("dx", "dy") if any(r["component"] == c and r["target"] for r in rows)}
+            first = {}  # per component, the first reference curve the targets apply to
+            for r in rows:
+                if r["target"]:
+                    first.setdefault(r["component"], r)
             m = interface(ds)
             dx = first["dx"]
             dy = f"{1e3 * first['dy']['peak']:.1f}" if "dy" in first else "-"

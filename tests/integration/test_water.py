@@ -108,29 +108,21 @@ def test_coarse_gate_opens_like_the_experiment(gate):
 
 
 def test_no_fluid_inside_the_gate(gate):
-    dx = float(gate.attrs["dx"])
-    for k in range(gate.sizes["time"]):
-        fr = gate.isel(time=k)
-        solid = fr.position.values[(fr.material == "rubber").values]
-        water = fr.position.values[(fr.material == "water").values]
-        dist = np.sqrt(((water[:, None, :] - solid[None, :, :]) ** 2).sum(-1)).min()
-        assert dist > 0.4 * dx
-
-
-def test_interface_diagnostics_match_a_brute_force_count(gate):
-    """hydrosph.validation.interface (printed by `compare`) against the direct computation."""
+    """No water particle within 0.4 dx of the gate in any frame, counted directly - and
+    hydrosph.validation.interface (printed by `compare`) agrees with that count."""
     from hydrosph.validation import interface
 
-    m = interface(gate)
     dx = float(gate.attrs["dx"])
     gaps, inside = [], []
     for k in range(gate.sizes["time"]):
         fr = gate.isel(time=k)
         solid = fr.position.values[(fr.material == "rubber").values]
         water = fr.position.values[(fr.material == "water").values]
-        d = np.sqrt(((water[:, None, :] - solid[None, :, :]) ** 2).sum(-1)).min(axis=1) / dx
-        gaps.append(d.min())
-        inside.append((d < 0.5).sum())
+        d = np.sqrt(((water[:, None, :] - solid[None, :, :]) ** 2).sum(-1)).min(axis=1)
+        assert d.min() > 0.4 * dx
+        gaps.append(d.min() / dx)
+        inside.append((d < 0.5 * dx).sum())
+    m = interface(gate)
     assert m["min_gap"] == pytest.approx(min(gaps), rel=1e-12)
     assert m["t_min_gap"] == pytest.approx(float(gate.time[int(np.argmin(gaps))]))
     assert m["inside"] == max(inside) == 0
