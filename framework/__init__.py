@@ -17,12 +17,15 @@ __version__ = "0.1.0"
 
 from .config import load_config  # noqa: E402
 from .errors import ConfigError, HydrosphError, InputError, PlanError, PluginError, RunError  # noqa: E402
+from .kinds import Case, Integrator, Kernel, Material  # noqa: E402
+from .params import Params  # noqa: E402
 from .particles import Body, CaseGeometry, ProbeRef  # noqa: E402
 from .pluginmanager import hookimpl  # noqa: E402
-from .simulation import Simulation, run  # noqa: E402
+from .runner import run  # noqa: E402
+from .simulation import Simulation  # noqa: E402
 
 __all__ = [
-    "Body", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "PlanError",
-    "PluginError", "ProbeRef", "RunError", "Simulation", "hookimpl", "load_config", "run",
-    "__version__",
+    "Body", "Case", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "Integrator",
+    "Kernel", "Material", "Params", "PlanError", "PluginError", "ProbeRef", "RunError",
+    "Simulation", "hookimpl", "load_config", "run", "__version__",
 ]

@@ -41,7 +41,9 @@ def cmd_plan(args) -> int:
     cfg = _load(args)
     from .simulation import Simulation
 
-    sim = Simulation(cfg, registry=_registry()[1], plugin_manager=_registry()[0], compile=False)
+    pm, reg = _registry()
+    # compiling (or loading from the cache) shows a plugin's compile error now, not in a run
+    sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=not args.no_compile)
     print(f"{sim.n} particles in {len(sim.bodies)} bodies "
           f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
           f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")
@@ -49,10 +51,15 @@ def cmd_plan(args) -> int:
     dt = cfg.time.dt
     print(f"time: {cfg.time.integrator}, dt = {dt if dt else 'adaptive'} s, t_end = "
           f"{cfg.time.t_end:g} s" + (f" ({int(round(cfg.time.t_end / dt))} steps)" if dt else ""))
-    if sim.probe_names:
-        print("probes: " + ", ".join(sim.probe_names))
-    if sim.gauge_names:
-        print("gauges: " + ", ".join(f"{g} (x = {x:g} m)" for g, x in zip(sim.gauge_names, sim.gauge_x)))
+    diag = sim.diagnostics
+    if diag.probe_names:
+        print("probes: " + ", ".join(diag.probe_names))
+    if diag.gauge_names:
+        print("gauges: " + ", ".join(f"{g} (x = {x:g} m)"
+                                     for g, x in zip(diag.gauge_names, diag.gauge_x)))
+    if cfg.output.fields:
+        print("written per frame besides the defaults: " + ", ".join(cfg.output.fields))
+    print("compiled: every pass" if not args.no_compile else "not compiled (--no-compile)")
     return EXIT_OK
 
 
@@ -105,14 +112,14 @@ def cmd_compare(args) -> int:
 
 def cmd_run(args) -> int:
     cfg = _load(args)
-    from .runner import run_simulation
+    from .runner import run
 
     pm, reg = _registry()
     out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
     # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
     progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
-    ds = run_simulation(cfg, out=out, overwrite=args.overwrite, progress=progress,
-                        registry=reg, plugin_manager=pm)
+    ds = run(cfg, out=out, overwrite=args.overwrite, progress=progress, registry=reg,
+             plugin_manager=pm)
     if not args.quiet:
         print(f"wrote {out}: {ds.sizes['particle']} particles, {ds.sizes['time']} frames, "
               f"{ds.attrs.get('steps')} steps in {ds.attrs.get('wall_time_s', 0):.1f} s")
@@ -164,7 +171,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
     with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
         func=cmd_validate)
-    with_config(sub.add_parser("plan", help="print the execution plan")).set_defaults(func=cmd_plan)
+    pl = with_config(sub.add_parser("plan", help="build the particles and the plan, compile "
+                                    "every pass (a plugin's compile error shows here, exit 2) "
+                                    "and print the plan"))
+    pl.add_argument("--no-compile", action="store_true",
+                    help="skip the compilation (quicker; compile errors then show at `run`)")
+    pl.set_defaults(func=cmd_plan)
     c = sub.add_parser("compare", help="compare a run's probes with the reference data "
                        "(elastic_gate, elastic_plate): peak, time of peak, RMS; plot")
     c.add_argument("run", nargs="+", help="netCDF output(s) of `hydrosph run` (several runs of "

@@ -1,4 +1,4 @@
-"""Compiles each pass of a plan into one numba-parallel driver, generated as source.
+"""Generates the source of each pass of a plan: one numba-parallel driver per pass.
 
 Why generated source: numba inlines calls to jitted functions that are module globals (they are
 compile-time constants), but not functions passed in tuples or as arguments (shared/
@@ -11,8 +11,14 @@ cache (``cache=True``) is valid and a second run of the same plan compiles nothi
 Parameters reach the bodies as runtime values: one flat float64 array ``CV`` holds every term's
 constants; inside the parallel loop they are wrapped into a per-term namedtuple ``c`` (numba
 cannot pass tuples of namedtuples into a parallel region), so changing a value never recompiles.
+A body's result is unpacked into one local per declared component (``t0_0, t0_1 = _b0(...)``),
+so a body returning one value too many or too few is a compile error, never a silently dropped
+value (:mod:`hydrosph.passes` turns it into a message naming the term).
 Terms defined where they cannot be imported by name (e.g. inside a test function) are compiled
 from an in-memory namespace instead, without the disk cache.
+
+Two drivers: :func:`pair_driver` (the neighbour loop of ``correction``, ``boundary`` and
+``interaction``) and :func:`particle_driver` (one loop over the particles).
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import importlib.util
 import inspect
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numba
@@ -29,7 +36,7 @@ import numpy as np
 
 from .scheduler import Pass, Plan
 
-CODEGEN_VERSION = "3"  # 3: row flags are row{k} (r2 was also the squared distance)
+CODEGEN_VERSION = "4"  # 4: body results unpacked into t{k}_{c} (arity checked at compile time)
 
 
 def cache_dir() -> Path:
@@ -40,6 +47,247 @@ def cache_dir() -> Path:
     return path
 
 
+@dataclass(frozen=True)
+class PassSpec:
+    """What the generated driver of one pass depends on (besides the terms' own code).
+
+    masks[k] / rows[k]: term k is restricted to some body pairs / rows; const_names[k]: the
+    names of term k's constants, in the order of ``CV``."""
+
+    pass_: Pass
+    plan: Plan
+    kernel: type
+    masks: tuple[bool, ...]
+    rows: tuple[bool, ...]
+    const_names: tuple[tuple[str, ...], ...]
+
+    def outputs(self, k: int) -> list[str]:
+        """The fields term k returns values for, in order: writes, overrides, constrains,
+        accumulates."""
+        c = self.pass_.terms[k].cls
+        return [*c.writes, *c.overrides, *c.constrains, *c.accumulates]
+
+    def ncomp(self, names) -> int:
+        return sum(self.plan.fields[n].ncomp for n in names)
+
+
+class _Src:
+    def __init__(self):
+        self.lines: list[str] = []
+
+    def __call__(self, indent: int, text: str) -> None:
+        self.lines.append("    " * indent + text)
+
+    def text(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+
+def _store(spec, name: str, k: int, value: str, op: str) -> str:
+    idx = "[i]" if spec.ncomp == 1 else f"[i, {k}]"
+    return f"o_{name}{idx} {op} {value}"
+
+
+def generate_pass_source(spec: PassSpec) -> tuple[str, dict]:
+    """Source of the driver for one pass, and the globals it imports (name -> object).
+
+    Names of the generated locals: per term k ``c{k}`` (constants), ``m{k}``/``rm{k}``/``row{k}``
+    (pair mask, row mask, row flag), ``t{k}_{c}`` (body results), ``s{k}_{c}`` (own sums),
+    ``u{k}_{c}`` (finish results); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``kk, j,
+    xij, yij, r2, r, w, dw, gx, gy, cx, cy, sx, sy, gi, gj``. No per-term pattern may match a
+    loop local (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared
+    distance).
+    """
+    src = _Src()
+    imports = _header(src, spec)
+    if spec.pass_.kind == "pair":
+        pair_driver(src, spec)
+    else:
+        particle_driver(src, spec)
+    return src.text(), imports
+
+
+def _header(src: _Src, spec: PassSpec) -> dict:
+    p = spec.pass_
+    imports: dict[str, object] = {f"_T{k}": t.cls for k, t in enumerate(p.terms)}
+    src(0, "import numba")
+    src(0, "from collections import namedtuple")
+    src(0, "from math import sqrt")
+    src(0, "from numba import prange")
+    for k, names in enumerate(spec.const_names):
+        src(0, f"_C{k} = namedtuple('C{k}', {list(names) or ['unused']!r})")
+    for k, t in enumerate(p.terms):
+        src(0, f"_b{k} = _T{k}.{'pair' if p.kind == 'pair' else 'particle'}")
+        if p.kind == "pair" and t.cls.finish is not None:
+            src(0, f"_f{k} = _T{k}.finish")
+    if p.kind == "pair":
+        imports["_K"] = spec.kernel
+        src(0, "_kw = _K.w")
+        src(0, "_kdw = _K.dwdr")
+    src(0, "")
+    src(0, "@numba.njit(parallel=True, nogil=True, error_model='numpy', cache=CACHE)")
+    return imports
+
+
+def _prologue(src: _Src, spec: PassSpec, masked: bool) -> None:
+    """Locals bound once per call: the group field, the output arrays, the masks."""
+    if masked:
+        src(1, "g = f.group")
+    outputs = []
+    for k in range(len(spec.pass_.terms)):
+        outputs += [n for n in spec.outputs(k) if n not in outputs]
+    for fname in outputs:
+        src(1, f"o_{fname} = f.{fname}")  # a local: writes through f.<name> inside prange are lost
+    for k in range(len(spec.pass_.terms)):
+        if spec.masks[k]:
+            src(1, f"m{k} = M[{k}]")
+        if spec.rows[k]:
+            src(1, f"rm{k} = R[{k}]")
+
+
+def _constants(src: _Src, spec: PassSpec) -> None:
+    off = 0
+    for k, names in enumerate(spec.const_names):
+        args = ", ".join(f"CV[{off + q}]" for q in range(len(names))) or "0.0"
+        src(2, f"c{k} = _C{k}({args})")
+        off += len(names)
+
+
+def _unpack(k: int, n: int) -> str:
+    return ", ".join(f"t{k}_{c}" for c in range(n)) + ("," if n == 1 else "")
+
+
+def particle_driver(src: _Src, spec: PassSpec) -> None:
+    """One parallel loop over the particles; each term's results stored on its rows."""
+    fields = spec.plan.fields
+    masked = any(spec.masks)
+    src(0, "def run(f, CV, M):")
+    src(1, "n = f.x.shape[0]")
+    _prologue(src, spec, masked)
+    src(1, "for i in prange(n):")
+    if masked:
+        src(2, "gi = g[i]")
+    _constants(src, spec)
+    for k, t in enumerate(spec.pass_.terms):
+        ind = 2
+        if spec.masks[k]:
+            src(2, f"if m{k}[gi] != 0:")
+            ind = 3
+        src(ind, f"{_unpack(k, spec.ncomp(spec.outputs(k)))} = _b{k}(i, f, c{k})")
+        pos = 0
+        c = t.cls
+        for op, names in (("=", (*c.writes, *c.overrides, *c.constrains)), ("+=", c.accumulates)):
+            for fname in names:
+                for q in range(fields[fname].ncomp):
+                    src(ind, _store(fields[fname], fname, q, f"t{k}_{pos}", op))
+                    pos += 1
+
+
+def pair_driver(src: _Src, spec: PassSpec) -> None:
+    """The gather loop: for each row i, every neighbour j; sums in locals, stored on row i."""
+    p, plan = spec.pass_, spec.plan
+    masked = any(spec.masks) or any(spec.rows)
+    modes = [plan.gradient_of(t) for t in p.terms]
+    src(0, "def run(start, nbr, h, r2max, f, CV, M, R):")
+    src(1, "n = start.shape[0] - 1")
+    src(1, "x = f.x")
+    _prologue(src, spec, masked)
+    if "corrected" in modes or "symmetric" in modes:
+        src(1, f"L = f.{plan.corrector}")
+    src(1, "for i in prange(n):")
+    if masked:
+        src(2, "gi = g[i]")
+    _constants(src, spec)
+    for k in range(len(p.terms)):
+        if spec.rows[k]:
+            src(2, f"row{k} = rm{k}[gi] != 0")
+    if all(spec.rows):  # every term restricted to some rows: skip the others entirely
+        src(2, f"if not ({' or '.join(f'row{k}' for k in range(len(p.terms)))}):")
+        src(3, "continue")
+    src(2, "xi = x[i, 0]")
+    src(2, "yi = x[i, 1]")
+    if "corrected" in modes or "symmetric" in modes:
+        src(2, "l00 = L[i, 0]; l01 = L[i, 1]; l10 = L[i, 2]; l11 = L[i, 3]")
+    acc, own = _sum_locals(src, spec)
+    _neighbour_loop(src, spec, modes, masked, acc, own)
+    _store_row(src, spec, acc, own)
+
+
+def _sum_locals(src: _Src, spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str]]]:
+    """Zeroed local sums: per accumulator field, and per term for its own (written) fields."""
+    fields = spec.plan.fields
+    acc: dict[str, list[str]] = {}
+    for k in range(len(spec.pass_.terms)):
+        for fname in spec.outputs(k):
+            if fields[fname].role == "accumulator" and fname not in acc:
+                acc[fname] = [f"a_{fname}_{c}" for c in range(fields[fname].ncomp)]
+    for names in acc.values():
+        for v in names:
+            src(2, f"{v} = 0.0")
+    own = {}
+    for k, t in enumerate(spec.pass_.terms):
+        own[k] = [f"s{k}_{c}" for c in range(spec.ncomp((*t.cls.writes, *t.cls.overrides)))]
+        for v in own[k]:
+            src(2, f"{v} = 0.0")
+    return acc, own
+
+
+def _neighbour_loop(src: _Src, spec: PassSpec, modes: list[str], masked: bool,
+                    acc: dict[str, list[str]], own: dict[int, list[str]]) -> None:
+    src(2, "for kk in range(start[i], start[i + 1]):")
+    for line in ("j = nbr[kk]", "xij = xi - x[j, 0]", "yij = yi - x[j, 1]",
+                 "r2 = xij * xij + yij * yij", "if r2 >= r2max or r2 == 0.0:", "    continue",
+                 "r = sqrt(r2)", "w = _kw(r, h)", "dw = _kdw(r, h) / r", "gx = dw * xij",
+                 "gy = dw * yij"):
+        src(3, line)
+    if "corrected" in modes:
+        src(3, "cx = l00 * gx + l01 * gy")
+        src(3, "cy = l10 * gx + l11 * gy")
+    if "symmetric" in modes:  # (L_i + L_j) / 2 . grad W: antisymmetric in i <-> j
+        src(3, "sx = 0.5 * ((l00 + L[j, 0]) * gx + (l01 + L[j, 1]) * gy)")
+        src(3, "sy = 0.5 * ((l10 + L[j, 2]) * gx + (l11 + L[j, 3]) * gy)")
+    if masked:
+        src(3, "gj = g[j]")
+    for k, t in enumerate(spec.pass_.terms):
+        ind = 3
+        cond = ([f"row{k}"] if spec.rows[k] else []) + (
+            [f"m{k}[gi, gj] != 0"] if spec.masks[k] else [])
+        if cond:
+            src(3, f"if {' and '.join(cond)}:")
+            ind = 4
+        grad = {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"}[modes[k]]
+        targets = own[k] + [v for fname in t.cls.accumulates for v in acc[fname]]
+        src(ind, f"{_unpack(k, len(targets))} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
+        for pos, v in enumerate(targets):
+            src(ind, f"{v} += t{k}_{pos}")
+
+
+def _store_row(src: _Src, spec: PassSpec, acc: dict[str, list[str]],
+               own: dict[int, list[str]]) -> None:
+    """Store row i: written fields (through ``finish`` when the term has one), then sums."""
+    fields = spec.plan.fields
+    for k, t in enumerate(spec.pass_.terms):
+        if not (t.cls.writes or t.cls.overrides):
+            continue
+        ind = 2
+        if spec.rows[k]:
+            src(2, f"if row{k}:")
+            ind = 3
+        vals = own[k]
+        if t.cls.finish is not None:
+            vals = [f"u{k}_{c}" for c in range(len(own[k]))]
+            unpack = ", ".join(vals) + ("," if len(vals) == 1 else "")
+            src(ind, f"{unpack} = _f{k}(i, ({', '.join(own[k])},), f, c{k})")
+        pos = 0
+        for fname in (*t.cls.writes, *t.cls.overrides):
+            for c in range(fields[fname].ncomp):
+                src(ind, _store(fields[fname], fname, c, vals[pos], "="))
+                pos += 1
+    for fname, names in acc.items():
+        for c, v in enumerate(names):
+            src(2, _store(fields[fname], fname, c, v, "+="))
+
+
+# --------------------------------------------------------------------------- loading
 def _importable(obj) -> str | None:
     mod = getattr(obj, "__module__", None)
     qual = getattr(obj, "__qualname__", "")
@@ -58,229 +306,36 @@ def _file_hash(obj) -> str:
         return "nofile"
 
 
-class _Src:
-    def __init__(self):
-        self.lines: list[str] = []
-
-    def __call__(self, indent: int, text: str) -> None:
-        self.lines.append("    " * indent + text)
-
-    def text(self) -> str:
-        return "\n".join(self.lines) + "\n"
-
-
-def _store(spec, name: str, k: int, value: str, op: str) -> str:
-    idx = f"[i]" if spec.ncomp == 1 else f"[i, {k}]"
-    return f"o_{name}{idx} {op} {value}"
-
-
-def generate_pass_source(p: Pass, plan: Plan, kernel, masks: list[bool],
-                         const_names: list[list[str]],
-                         rows: list[bool] | None = None) -> tuple[str, dict]:
-    """Source of the driver for one pass, and the globals it imports (name -> object).
-
-    Names of the generated locals: per term k ``c{k}`` (constants), ``m{k}``/``rm{k}``/``row{k}``
-    (pair mask, row mask, row flag), ``t{k}`` (body result), ``s{k}_{c}`` (own sums), ``u{k}``
-    (finish result); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``kk, j, xij, yij, r2,
-    r, w, dw, gx, gy, cx, cy, sx, sy, gi, gj``. No per-term pattern may match a loop local
-    (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared distance).
-    """
-    fields = plan.fields
-    rows = list(rows) if rows is not None else [False] * len(p.terms)
-    src = _Src()
-    imports: dict[str, object] = {}
-    for k, t in enumerate(p.terms):
-        imports[f"_T{k}"] = t.cls
-    outputs = []
-    for t in p.terms:
-        for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.constrains, *t.cls.accumulates):
-            if fname not in outputs:
-                outputs.append(fname)
-    any_mask = any(masks) or any(rows)
-    src(0, "import numba")
-    src(0, "from collections import namedtuple")
-    src(0, "from math import sqrt")
-    src(0, "from numba import prange")
-    offsets = []
-    off = 0
-    for k, names in enumerate(const_names):
-        src(0, f"_C{k} = namedtuple('C{k}', {list(names) or ['unused']!r})")
-        offsets.append(off)
-        off += len(names)
-    for k, t in enumerate(p.terms):
-        fn = "pair" if p.kind == "pair" else "particle"
-        src(0, f"_b{k} = _T{k}.{fn}")
-        if p.kind == "pair" and t.cls.finish is not None:
-            src(0, f"_f{k} = _T{k}.finish")
-    if p.kind == "pair":
-        imports["_K"] = kernel
-        src(0, "_kw = _K.w")
-        src(0, "_kdw = _K.dwdr")
-    src(0, "")
-    src(0, "@numba.njit(parallel=True, nogil=True, error_model='numpy', cache=CACHE)")
-    if p.kind == "pair":
-        src(0, "def run(start, nbr, h, r2max, f, CV, M, R):")
-        src(1, "n = start.shape[0] - 1")
-        src(1, "x = f.x")
-    else:
-        src(0, "def run(f, CV, M):")
-        src(1, "n = f.x.shape[0]")
-    if any_mask:
-        src(1, "g = f.group")
-    for fname in outputs:
-        src(1, f"o_{fname} = f.{fname}")  # a local: writes through f.<name> inside prange are lost
-    for k in range(len(p.terms)):
-        if masks[k]:
-            src(1, f"m{k} = M[{k}]")
-        if rows[k]:
-            src(1, f"rm{k} = R[{k}]")
-    modes = [plan.gradient_of(t) for t in p.terms] if p.kind == "pair" else []
-    corrected = "corrected" in modes
-    symmetric = "symmetric" in modes
-    if corrected or symmetric:
-        src(1, "L = f.L")
-    src(1, "for i in prange(n):")
-    if any_mask:
-        src(2, "gi = g[i]")
-    for k, names in enumerate(const_names):
-        args = ", ".join(f"CV[{offsets[k] + q}]" for q in range(len(names))) or "0.0"
-        src(2, f"c{k} = _C{k}({args})")
-    if p.kind == "pair":
-        for k in range(len(p.terms)):
-            if rows[k]:
-                src(2, f"row{k} = rm{k}[gi] != 0")
-        if all(rows):  # every term restricted to some rows: skip the others entirely
-            src(2, f"if not ({' or '.join(f'row{k}' for k in range(len(p.terms)))}):")
-            src(3, "continue")
-        src(2, "xi = x[i, 0]")
-        src(2, "yi = x[i, 1]")
-        if corrected or symmetric:
-            src(2, "l00 = L[i, 0]; l01 = L[i, 1]; l10 = L[i, 2]; l11 = L[i, 3]")
-        acc_names: dict[str, list[str]] = {}
-        for fname in outputs:
-            if fields[fname].role == "accumulator":
-                acc_names[fname] = [f"a_{fname}_{c}" for c in range(fields[fname].ncomp)]
-                for v in acc_names[fname]:
-                    src(2, f"{v} = 0.0")
-        own: dict[int, list[str]] = {}
-        for k, t in enumerate(p.terms):
-            ncomp = sum(fields[fn].ncomp for fn in (*t.cls.writes, *t.cls.overrides))
-            own[k] = [f"s{k}_{c}" for c in range(ncomp)]
-            for v in own[k]:
-                src(2, f"{v} = 0.0")
-        src(2, "for kk in range(start[i], start[i + 1]):")
-        src(3, "j = nbr[kk]")
-        src(3, "xij = xi - x[j, 0]")
-        src(3, "yij = yi - x[j, 1]")
-        src(3, "r2 = xij * xij + yij * yij")
-        src(3, "if r2 >= r2max or r2 == 0.0:")
-        src(4, "continue")
-        src(3, "r = sqrt(r2)")
-        src(3, "w = _kw(r, h)")
-        src(3, "dw = _kdw(r, h) / r")
-        src(3, "gx = dw * xij")
-        src(3, "gy = dw * yij")
-        if corrected:
-            src(3, "cx = l00 * gx + l01 * gy")
-            src(3, "cy = l10 * gx + l11 * gy")
-        if symmetric:  # (L_i + L_j) / 2 . grad W: antisymmetric in i <-> j
-            src(3, "sx = 0.5 * ((l00 + L[j, 0]) * gx + (l01 + L[j, 1]) * gy)")
-            src(3, "sy = 0.5 * ((l10 + L[j, 2]) * gx + (l11 + L[j, 3]) * gy)")
-        if any_mask:
-            src(3, "gj = g[j]")
-        for k, t in enumerate(p.terms):
-            ind = 3
-            cond = ([f"row{k}"] if rows[k] else []) + ([f"m{k}[gi, gj] != 0"] if masks[k] else [])
-            if cond:
-                src(3, f"if {' and '.join(cond)}:")
-                ind = 4
-            grad = {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"}[modes[k]]
-            src(ind, f"t{k} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
-            pos = 0
-            for v in own[k]:
-                src(ind, f"{v} += t{k}[{pos}]")
-                pos += 1
-            for fname in t.cls.accumulates:
-                for v in acc_names[fname]:
-                    src(ind, f"{v} += t{k}[{pos}]")
-                    pos += 1
-        # write this row
-        for k, t in enumerate(p.terms):
-            if not (t.cls.writes or t.cls.overrides):
-                continue
-            ind = 2
-            if rows[k]:
-                src(2, f"if row{k}:")
-                ind = 3
-            if t.cls.finish is not None:
-                src(ind, f"u{k} = _f{k}(i, ({', '.join(own[k])},), f, c{k})")
-                vals = [f"u{k}[{c}]" for c in range(len(own[k]))]
-            else:
-                vals = own[k]
-            pos = 0
-            for fname in (*t.cls.writes, *t.cls.overrides):
-                for c in range(fields[fname].ncomp):
-                    src(ind, _store(fields[fname], fname, c, vals[pos], "="))
-                    pos += 1
-        for fname, names in acc_names.items():
-            for c, v in enumerate(names):
-                src(2, _store(fields[fname], fname, c, v, "+="))
-    else:
-        for k, t in enumerate(p.terms):
-            ind = 2
-            if masks[k]:
-                src(2, f"if m{k}[gi] != 0:")
-                ind = 3
-            src(ind, f"t{k} = _b{k}(i, f, c{k})")
-            pos = 0
-            for fname in (*t.cls.writes, *t.cls.overrides, *t.cls.constrains):
-                for c in range(fields[fname].ncomp):
-                    src(ind, _store(fields[fname], fname, c, f"t{k}[{pos}]", "="))
-                    pos += 1
-            for fname in t.cls.accumulates:
-                for c in range(fields[fname].ncomp):
-                    src(ind, _store(fields[fname], fname, c, f"t{k}[{pos}]", "+="))
-                    pos += 1
-    return src.text(), imports
-
-
-class CompiledPass:
-    def __init__(self, p: Pass, func, source: str, cached_file: Path | None):
-        self.pass_ = p
-        self.func = func
-        self.source = source
-        self.cached_file = cached_file
-
-
-def compile_pass(p: Pass, plan: Plan, kernel, masks: list[bool],
-                 const_names: list[list[str]], rows: list[bool] | None = None) -> CompiledPass:
-    body, imports = generate_pass_source(p, plan, kernel, masks, const_names, rows)
+def load_pass(spec: PassSpec):
+    """The generated driver of a pass: ``(run function, source, cached file or None)``."""
+    body, imports = generate_pass_source(spec)
     refs = {name: _importable(obj) for name, obj in imports.items()}
-    if all(refs.values()):
-        header = [f"# generated by hydrosph.codegen v{CODEGEN_VERSION}; do not edit"]
-        for name, ref in refs.items():
-            mod, qual = ref.split(":")
-            head, *rest = qual.split(".")
-            header.append(f"from {mod} import {head} as {name}" if not rest else
-                          f"from {mod} import {head} as _{name}_h; {name} = _{name}_h." + ".".join(rest))
-        header.append("CACHE = True")
-        source = "\n".join(header) + "\n" + body
-        key = hashlib.sha1((source + numba.__version__ + np.__version__ + "".join(
-            _file_hash(o) for o in imports.values())).encode()).hexdigest()[:20]
-        path = cache_dir() / f"pass_{p.stage}_{key}.py"
-        if not path.exists():
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(source)
-            os.replace(tmp, path)
-        modname = f"hydrosph_generated_{p.stage}_{key}"
-        module = sys.modules.get(modname)
-        if module is None:
-            spec = importlib.util.spec_from_file_location(modname, path)
-            module = importlib.util.module_from_spec(spec)
-            sys.modules[modname] = module
-            spec.loader.exec_module(module)
-        return CompiledPass(p, module.run, source, path)
-    namespace = dict(imports)
-    namespace["CACHE"] = False
-    exec(compile(body, f"<hydrosph pass {p.stage}>", "exec"), namespace)
-    return CompiledPass(p, namespace["run"], body, None)
+    if not all(refs.values()):
+        namespace = dict(imports)
+        namespace["CACHE"] = False
+        exec(compile(body, f"<hydrosph pass {spec.pass_.stage}>", "exec"), namespace)
+        return namespace["run"], body, None
+    header = [f"# generated by hydrosph.codegen v{CODEGEN_VERSION}; do not edit"]
+    for name, ref in refs.items():
+        mod, qual = ref.split(":")
+        head, *rest = qual.split(".")
+        header.append(f"from {mod} import {head} as {name}" if not rest else
+                      f"from {mod} import {head} as _{name}_h; {name} = _{name}_h." + ".".join(rest))
+    header.append("CACHE = True")
+    source = "\n".join(header) + "\n" + body
+    key = hashlib.sha1((source + numba.__version__ + np.__version__ + "".join(
+        _file_hash(o) for o in imports.values())).encode()).hexdigest()[:20]
+    stage = spec.pass_.stage
+    path = cache_dir() / f"pass_{stage}_{key}.py"
+    if not path.exists():
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        os.replace(tmp, path)
+    modname = f"hydrosph_generated_{stage}_{key}"
+    module = sys.modules.get(modname)
+    if module is None:
+        loader_spec = importlib.util.spec_from_file_location(modname, path)
+        module = importlib.util.module_from_spec(loader_spec)
+        sys.modules[modname] = module
+        loader_spec.loader.exec_module(module)
+    return module.run, source, path

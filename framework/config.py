@@ -9,15 +9,16 @@ names each offending field, what was given and what is expected.
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import BaseModel, Field, ValidationError, create_model, model_validator
 
 from .errors import ConfigError
+from .fields import DEFAULT_OUTPUT
+from .params import BOOL_FOR_NUMBER, Params
 from .registry import Registry
 
 
@@ -39,8 +40,8 @@ def yaml_load(text: str):
     return yaml.load(text, Loader=_Loader)
 
 
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class Strict(Params):
+    """A config section: frozen, unknown keys rejected, strict finite numbers."""
 
 
 class KernelConfig(Strict):
@@ -66,6 +67,11 @@ class OutputConfig(Strict):
         None, gt=0, description="interval between probe samples [s]; null = every step")
     precision: Literal["float64", "float32"] = Field(
         "float64", description="floating-point type of the particle frames in the file")
+    fields: list[str] = Field(
+        default_factory=list, description="fields written to every frame besides position, "
+        "velocity, density, pressure and deviatoric_stress: any floating-point field of the "
+        "catalogue (`hydrosph plugins --fields`), e.g. [R, grad_v] - a plugin's own fields "
+        "too; each is written with its units, under its output name")
 
 
 class NeighbourConfig(Strict):
@@ -85,6 +91,22 @@ class GaugeConfig(Strict):
     x: float = Field(description="horizontal position of the water-level gauge [m]")
 
 
+def _check_output_fields(names: list[str], registry: Registry) -> None:
+    """``output.fields``: known floating-point fields, not already written, each once."""
+    cat = registry.fields
+    for name in names:
+        if name not in cat:
+            floats = sorted(n for n in cat.names() if cat[n].dtype.startswith("float")
+                            and n not in DEFAULT_OUTPUT)
+            raise ValueError(f"output.fields: unknown field {name!r}; fields: {', '.join(floats)}")
+        if not cat[name].dtype.startswith("float"):
+            raise ValueError(f"output.fields: {name!r} is an integer label field; the body, "
+                             f"material and phase of every particle are written anyway")
+        if name in DEFAULT_OUTPUT or names.count(name) > 1:
+            raise ValueError(f"output.fields: {name!r} is written already (listed twice, or "
+                             f"one of the default fields {', '.join(DEFAULT_OUTPUT)})")
+
+
 def _union(models: list[type[BaseModel]]):
     if not models:
         return Any
@@ -100,7 +122,7 @@ def make_config_model(registry: Registry) -> type[BaseModel]:
             f" ({e.obj.equations})" if e.obj.equations else ""))))
         for name, e in sorted(registry.terms.items())
     }
-    Terms = create_model("Terms", __config__=ConfigDict(extra="forbid", frozen=True), **term_fields)
+    Terms = create_model("Terms", __base__=Params, **term_fields)
     Material = _union([e.obj.Params for e in registry.materials.values()])
     Case = _union([e.obj.Params for e in registry.cases.values()])
     kernels = sorted(registry.kernels)
@@ -138,11 +160,17 @@ def make_config_model(registry: Registry) -> type[BaseModel]:
                                  f"available: {', '.join(integrators)}")
             if self.time.dt is not None and self.time.dt > self.time.t_end:
                 raise ValueError("time.dt is larger than time.t_end")
+            _check_output_fields(self.output.fields, registry)
             return self
 
-        def enabled_terms(self) -> dict[str, Any]:
+        def listed_terms(self) -> dict[str, Any]:
+            """Every term listed under ``terms:``, enabled or not, by name."""
             return {k: getattr(self.terms, k) for k in type(self.terms).model_fields
                     if getattr(self.terms, k) is not None}
+
+        def enabled_terms(self) -> dict[str, Any]:
+            """The listed terms with ``enabled: true``, by name."""
+            return {k: v for k, v in self.listed_terms().items() if v.enabled}
 
         def to_yaml(self) -> str:
             return yaml.safe_dump(self.model_dump(mode="json", exclude_none=False), sort_keys=False)
@@ -264,6 +292,9 @@ def format_validation_error(exc: ValidationError, model, source: str, raw=None) 
     lines = [f"invalid configuration ({source}):"]
     for err in exc.errors():
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        if err["type"] == BOOL_FOR_NUMBER:  # raised by a model validator: the field is in ctx
+            loc += (err["ctx"]["field"],)
+            err = dict(err, input=None)
         where = ".".join(str(p) for p in _shown(loc, raw)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
@@ -288,19 +319,7 @@ def validate_config(raw: dict, registry: Registry, source: str = "config"):
         cfg = model.model_validate(raw)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, model, source, raw)) from None
-    _check_finite(raw, source)
     return cfg
-
-
-def _check_finite(node, source, path=""):
-    if isinstance(node, dict):
-        for k, v in node.items():
-            _check_finite(v, source, f"{path}.{k}" if path else str(k))
-    elif isinstance(node, (list, tuple)):
-        for k, v in enumerate(node):
-            _check_finite(v, source, f"{path}.{k}")
-    elif isinstance(node, float) and not math.isfinite(node):
-        raise ConfigError(f"invalid configuration ({source}):\n  {path}: must be a finite number")
 
 
 def load_config(path: str | Path | dict, overrides: list[str] | None = None, registry=None):

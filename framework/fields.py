@@ -31,6 +31,8 @@ class FieldSpec:
     role : one of :data:`ROLES`.
     dtype : numpy dtype name.
     rate_of : for accumulators that are time derivatives, the state field they integrate.
+    output_name : name of the netCDF variable when the field is written per frame (default: the
+        field name); the core fields use descriptive names (``x`` is ``position``).
     """
 
     name: str
@@ -40,6 +42,12 @@ class FieldSpec:
     role: str = "derived"
     dtype: str = "float64"
     rate_of: str | None = None
+    output_name: str = ""
+
+    @property
+    def variable(self) -> str:
+        """The netCDF variable this field is written to."""
+        return self.output_name or self.name
 
     @property
     def ncomp(self) -> int:
@@ -53,28 +61,42 @@ class FieldSpec:
 SPACE = ("x", "y")
 SYM2 = ("xx", "xy", "yy")
 TENSOR2 = ("xx", "xy", "yx", "yy")
+#: output dimension of each standard component set (other sets: ``<field>_component``)
+COMPONENT_DIMS = {SPACE: "space", SYM2: "component", TENSOR2: "tensor_component"}
+
+#: Material phases: the codes stored in the ``phase`` field, and their names (index = code).
+#: Plugins compare with the constants (``f.phase[i] == FLUID``), never with bare numbers.
+FLUID, SOLID, WALL = 0, 1, 2
+PHASES = ("fluid", "solid", "wall")
+
+#: Fields written to every output frame; ``output.fields`` in the config adds more.
+DEFAULT_OUTPUT = ("x", "v", "rho", "p", "tau")
 
 #: Fields the framework itself owns. Physics plugins add theirs (``L``, ``grad_v``, ``R``...).
 CORE_FIELDS = (
-    FieldSpec("x", "m", "position", SPACE, role="state"),
-    FieldSpec("v", "m s-1", "velocity", SPACE, role="state"),
+    FieldSpec("x", "m", "particle position", SPACE, role="state", output_name="position"),
+    FieldSpec("v", "m s-1", "particle velocity", SPACE, role="state", output_name="velocity"),
     FieldSpec("x0", "m", "initial (reference) position", SPACE, role="state"),
-    FieldSpec("rho", "kg m-3", "density", role="state"),
-    FieldSpec("tau", "Pa", "deviatoric stress", SYM2, role="state"),
+    FieldSpec("rho", "kg m-3", "density", role="state", output_name="density"),
+    FieldSpec("tau", "Pa", "deviatoric stress tau", SYM2, role="state",
+              output_name="deviatoric_stress"),
     FieldSpec("m", "kg", "particle mass", role="state"),
     FieldSpec("rho0", "kg m-3", "reference density of the material", role="state"),
     FieldSpec("c0", "m s-1", "reference sound speed of the material", role="state"),
     FieldSpec("group", "1", "body index of the particle", role="state", dtype="int32"),
     FieldSpec("mat", "1", "material index of the particle (order of `materials:`)", role="state",
               dtype="int32"),
-    FieldSpec("phase", "1", "0 fluid, 1 solid, 2 wall (from the material)", role="state",
-              dtype="int32"),
+    FieldSpec("phase", "1", "material phase: FLUID (0), SOLID (1), WALL (2) of hydrosph.fields",
+              role="state", dtype="int32"),
     FieldSpec("fixed", "1", "1 where the particle is clamped (not moved by the integrator)",
               role="state", dtype="int8"),
-    FieldSpec("a", "m s-2", "acceleration", SPACE, role="accumulator", rate_of="v"),
-    FieldSpec("drho", "kg m-3 s-1", "density rate", role="accumulator", rate_of="rho"),
-    FieldSpec("dtau", "Pa s-1", "deviatoric stress rate", SYM2, role="accumulator", rate_of="tau"),
-    FieldSpec("p", "Pa", "pressure", role="derived"),
+    FieldSpec("a", "m s-2", "acceleration", SPACE, role="accumulator", rate_of="v",
+              output_name="acceleration"),
+    FieldSpec("drho", "kg m-3 s-1", "density rate", role="accumulator", rate_of="rho",
+              output_name="density_rate"),
+    FieldSpec("dtau", "Pa s-1", "deviatoric stress rate", SYM2, role="accumulator", rate_of="tau",
+              output_name="deviatoric_stress_rate"),
+    FieldSpec("p", "Pa", "pressure", role="derived", output_name="pressure"),
     FieldSpec("v_extra", "m s-1", "extra drift velocity added to v when moving particles "
               "(e.g. XSPH)", SPACE, role="accumulator"),
 )

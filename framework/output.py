@@ -1,6 +1,10 @@
 """The only module that knows netCDF/xarray: the output contract.
 
-Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), probe, probe_time, gauge.
+Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), tensor_component ("xx",
+"xy", "yx", "yy", for written TENSOR2 fields), probe, probe_time, gauge. The per-frame variables
+come from the field catalogue: ``x``, ``v``, ``rho``, ``p``, ``tau`` (``position``,
+``velocity``, ``density``, ``pressure``, ``deviatoric_stress``) and every field listed in
+``output.fields``, each with the units and long name of its :class:`~hydrosph.fields.FieldSpec`.
 Frames are appended as the run goes to ``OUT.partial`` (valid after every flush; another process
 can read it with ``HDF5_USE_FILE_LOCKING=FALSE``), renamed to ``OUT`` at the end; global
 attributes carry the resolved config, the plan, the enabled terms, dx, h, dt and the version.
@@ -15,15 +19,7 @@ import netCDF4
 import numpy as np
 
 from .errors import InputError
-
-#: (variable, field, dims, long_name) of the per-frame particle variables
-FRAME_VARS = (
-    ("position", "x", ("time", "particle", "space"), "particle position"),
-    ("velocity", "v", ("time", "particle", "space"), "particle velocity"),
-    ("density", "rho", ("time", "particle"), "density"),
-    ("pressure", "p", ("time", "particle"), "pressure (Eq 8)"),
-    ("deviatoric_stress", "tau", ("time", "particle", "component"), "deviatoric stress tau"),
-)
+from .fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
 
 
 def check_output_path(path: Path, overwrite: bool) -> None:
@@ -37,6 +33,15 @@ def check_output_path(path: Path, overwrite: bool) -> None:
         raise InputError(f"output folder {path.parent} does not exist; create it first")
 
 
+def frame_fields(sim) -> list[str]:
+    """The fields written to every frame: the defaults, then ``output.fields``."""
+    return [*DEFAULT_OUTPUT, *sim.config.output.fields]
+
+
+def component_dim(spec) -> str:
+    return COMPONENT_DIMS.get(spec.components, f"{spec.name}_component")
+
+
 class OutputWriter:
     """Writes a run into a netCDF4 file frame by frame."""
 
@@ -45,67 +50,103 @@ class OutputWriter:
         self.sim = sim
         self.tmp = self.path.with_name(self.path.name + ".partial")
         self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
-        ds = self.ds
-        cat = sim.registry.fields
-        prec = "f8" if sim.config.output.precision == "float64" else "f4"
-        n = sim.n
-        ds.createDimension("time", None)
-        ds.createDimension("particle", n)
-        ds.createDimension("space", 2)
-        ds.createDimension("component", 3)
-        ds.createDimension("probe", len(sim.probe_names))
-        ds.createDimension("probe_time", None)
-        ds.createDimension("gauge", len(sim.gauge_names))
+        self.fields = frame_fields(sim)
+        self._dimensions()
+        self._particles()
+        self._probes_and_gauges()
+        self.frame_vars = self._frame_variables()
+        self._attributes(version, dt_label)
+        self.ds.sync()
+        self.nframe = 0
+        self.nprobe = 0
 
-        def var(name, dtype, dims, units, long_name, **kw):
-            v = ds.createVariable(name, dtype, dims, **kw)
-            if units is not None:
-                v.units = units
-            v.long_name = long_name
-            return v
+    def _var(self, name, dtype, dims, units, long_name, **kw):
+        v = self.ds.createVariable(name, dtype, dims, **kw)
+        if units is not None:
+            v.units = units
+        v.long_name = long_name
+        return v
 
-        var("time", "f8", ("time",), "s", "simulated time")
-        var("probe_time", "f8", ("probe_time",), "s", "simulated time of probe samples")
-        var("particle", "i8", ("particle",), None, "stable particle id")[:] = np.arange(n)
-        sp = var("space", str, ("space",), None, "spatial axis")
-        sp[0], sp[1] = "x", "y"
-        co = var("component", str, ("component",), None, "symmetric tensor component")
-        for k, c in enumerate(("xx", "xy", "yy")):
-            co[k] = c
-        pr = var("probe", str, ("probe",), None, "tracked particle name")
-        for k, name in enumerate(sim.probe_names):
-            pr[k] = name
+    def _labels(self, name: str, labels, long_name: str) -> None:
+        v = self._var(name, str, (name,), None, long_name)
+        for k, label in enumerate(labels):
+            v[k] = label
+
+    def _dimensions(self) -> None:
+        ds, sim, cat = self.ds, self.sim, self.sim.registry.fields
+        diag = sim.diagnostics
+        for name, size in (("time", None), ("particle", sim.n), ("probe", len(diag.probe_names)),
+                           ("probe_time", None), ("gauge", len(diag.gauge_names))):
+            ds.createDimension(name, size)
+        self._var("time", "f8", ("time",), "s", "simulated time")
+        self._var("probe_time", "f8", ("probe_time",), "s", "simulated time of probe samples")
+        self._var("particle", "i8", ("particle",), None, "stable particle id")[:] = np.arange(sim.n)
+        labels = {"space": ("spatial axis", ("x", "y")),
+                  "component": ("symmetric tensor component", ("xx", "xy", "yy"))}
+        for name in self.fields:
+            spec = cat[name]
+            dim = component_dim(spec)
+            if spec.components and dim not in labels:
+                labels[dim] = (f"component of {spec.long_name}", spec.components)
+        for dim, (long_name, comps) in labels.items():
+            ds.createDimension(dim, len(comps))
+            self._labels(dim, comps, long_name)
+
+    def _particles(self) -> None:
+        """Static per-particle variables: body, material and phase labels, mass, clamps."""
+        sim = self.sim
         groups = sim.store.by_id("group")
-        body = var("body", str, ("particle",), None, "body the particle belongs to")
-        body[:] = np.array([sim.body_names[g] for g in groups], dtype=object)
-        mat = var("material", str, ("particle",), None, "material of the particle")
-        mat[:] = np.array([sim.material_names[g] for g in groups], dtype=object)
-        mass = var("mass", "f8", ("particle",), cat["m"].units, "particle mass")
+        for name, names, what in (("body", sim.body_names, "body the particle belongs to"),
+                                  ("material", sim.material_names, "material of the particle")):
+            v = self._var(name, str, ("particle",), None, what)
+            v[:] = np.array([names[g] for g in groups], dtype=object)
+        v = self._var("phase", str, ("particle",), None, "phase of the particle's material: "
+                      + ", ".join(PHASES))
+        v[:] = np.array([PHASES[k] for k in sim.store.by_id("phase")], dtype=object)
+        mass = self._var("mass", "f8", ("particle",), sim.registry.fields["m"].units,
+                         "particle mass")
         mass[:] = sim.store.by_id("m")
-        fixed = var("fixed", "i1", ("particle",), "1", "1 for clamped particles")
+        fixed = self._var("fixed", "i1", ("particle",), "1", "1 for clamped particles")
         fixed[:] = sim.store.by_id("fixed")
         # CF: body and material are auxiliary coordinates of every per-particle variable
         mass.coordinates = fixed.coordinates = "body material"
-        ga = var("gauge", str, ("gauge",), None, "water-level gauge name")
-        for k, name in enumerate(sim.gauge_names):
-            ga[k] = name
-        var("gauge_x", "f8", ("gauge",), "m", "horizontal position of the gauge")[:] = sim.gauge_x
-        var("gauge_level", "f8", ("probe_time", "gauge"), "m",
-            "water level at the gauge (top of the connected fluid column)").coordinates = "gauge_x"
-        var("probe_particle", "i8", ("probe",), None, "particle id of each probe")[:] = sim.probe_pids
-        self.frame_vars = []
-        for name, fld, dims, long_name in FRAME_VARS:
-            chunks = [1 if d == "time" else ds.dimensions[d].size for d in dims]
-            v = var(name, prec, dims, cat[fld].units, long_name, chunksizes=chunks)
-            v.coordinates = "body material"
-            self.frame_vars.append((v, fld))
+
+    def _probes_and_gauges(self) -> None:
+        diag = self.diagnostics = self.sim.diagnostics
+        self._labels("probe", diag.probe_names, "tracked particle name")
+        self._labels("gauge", diag.gauge_names, "water-level gauge name")
+        self._var("gauge_x", "f8", ("gauge",), "m", "horizontal position of the gauge")[:] = \
+            diag.gauge_x
+        self._var("gauge_level", "f8", ("probe_time", "gauge"), "m",
+                  "water level at the gauge (top of the connected fluid column)"
+                  ).coordinates = "gauge_x"
+        self._var("probe_particle", "i8", ("probe",), None, "particle id of each probe")[:] = \
+            diag.probe_pids
         for name, long_name in (("probe_position", "probe particle position"),
-                                ("probe_displacement", "probe displacement from its initial position")):
-            var(name, "f8", ("probe_time", "probe", "space"), "m", long_name).coordinates = "probe_particle"
-        # global attributes
-        cfg = sim.config
+                                ("probe_displacement",
+                                 "probe displacement from its initial position")):
+            self._var(name, "f8", ("probe_time", "probe", "space"), "m",
+                      long_name).coordinates = "probe_particle"
+        self.x0_by_id = self.sim.store.by_id("x0")
+
+    def _frame_variables(self) -> list[tuple[object, str]]:
+        cat = self.sim.registry.fields
+        prec = "f8" if self.sim.config.output.precision == "float64" else "f4"
+        out = []
+        for name in self.fields:
+            spec = cat[name]
+            dims = ("time", "particle") + ((component_dim(spec),) if spec.components else ())
+            chunks = [1 if d == "time" else self.ds.dimensions[d].size for d in dims]
+            v = self._var(spec.variable, prec, dims, spec.units, spec.long_name, chunksizes=chunks)
+            v.coordinates = "body material"
+            v.field = name
+            out.append((v, name))
+        return out
+
+    def _attributes(self, version: str, dt_label: str) -> None:
         from . import __version__
 
+        ds, sim, cfg = self.ds, self.sim, self.sim.config
         ds.title = cfg.title or "hydrosph run"
         ds.Conventions = "CF-1.8"
         ds.source = f"hydrosph {version}"
@@ -118,12 +159,9 @@ class OutputWriter:
         ds.dt = dt_label
         ds.kernel = cfg.kernel.type
         ds.integrator = cfg.time.integrator
-        ds.n_particles = n
+        ds.n_particles = sim.n
         ds.status = "running"
         ds.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-        ds.sync()
-        self.nframe = 0
-        self.nprobe = 0
 
     def write_frame(self, t: float) -> None:
         k = self.nframe
@@ -139,12 +177,12 @@ class OutputWriter:
         k = self.nprobe
         m = len(times)
         pos = np.asarray(positions)
-        x0 = self.sim.x0_by_id[self.sim.probe_pids]
+        x0 = self.x0_by_id[self.diagnostics.probe_pids]
         self.ds["probe_time"][k:k + m] = np.asarray(times)
         if pos.shape[1]:
             self.ds["probe_position"][k:k + m] = pos
             self.ds["probe_displacement"][k:k + m] = pos - x0[None]
-        if levels and len(self.sim.gauge_names):
+        if levels and len(self.diagnostics.gauge_names):
             self.ds["gauge_level"][k:k + m] = np.asarray(levels)
         self.nprobe += m
 

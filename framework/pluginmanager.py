@@ -10,7 +10,9 @@ Environment variables:
 
 from __future__ import annotations
 
+import difflib
 import importlib
+import importlib.metadata
 import os
 from functools import lru_cache
 
@@ -48,26 +50,76 @@ REGISTER_HOOKS = (
 )
 
 
+def _blocked() -> set[str]:
+    return {b.strip() for b in os.environ.get("HYDROSPH_BLOCK_PLUGINS", "").split(",")
+            if b.strip()}
+
+
 def make_plugin_manager(extra_plugins=(), autoload: bool | None = None) -> pluggy.PluginManager:
+    """Hook specs, then the built-ins, ``extra_plugins``, the ``hydrosph`` entry points (unless
+    ``autoload`` is False or ``HYDROSPH_DISABLE_PLUGIN_AUTOLOAD`` is set), then a check that
+    every ``hydrosph_*`` function of every plugin is a known hook."""
     pm = pluggy.PluginManager("hydrosph")
     pm.add_hookspecs(hookspecs)
-    blocked = {b.strip() for b in os.environ.get("HYDROSPH_BLOCK_PLUGINS", "").split(",") if b.strip()}
+    blocked = _blocked()
     for modname in builtin_plugins():
         if modname in blocked or modname.rsplit(".", 1)[-1] in blocked:
             continue
         module = importlib.import_module(modname)
         if any(name.startswith("hydrosph_") for name in vars(module)):
-            pm.register(module, name=modname)
+            _register(pm, module, modname)
     for plugin in extra_plugins:
-        pm.register(plugin)
+        _register(pm, plugin, None)
     if autoload is None:
         autoload = not os.environ.get("HYDROSPH_DISABLE_PLUGIN_AUTOLOAD")
     if autoload:
-        for name in blocked:
-            pm.set_blocked(name)
-        pm.load_setuptools_entrypoints("hydrosph")
-    pm.check_pending()
+        _load_entry_points(pm, blocked)
+    _check_hooks(pm)
     return pm
+
+
+def _register(pm: pluggy.PluginManager, plugin, name: str | None) -> None:
+    try:
+        pm.register(plugin, name=name)
+    except pluggy.PluginValidationError as exc:  # a known hook with the wrong arguments
+        raise PluginError(f"plugin '{name or _label(plugin)}': {exc}; the hooks and their "
+                          f"arguments are listed in hydrosph.hookspecs") from None
+
+
+def _label(plugin) -> str:
+    return getattr(plugin, "__name__", None) or type(plugin).__name__
+
+
+def _load_entry_points(pm: pluggy.PluginManager, blocked: set[str]) -> None:
+    """Import each entry point of the ``hydrosph`` group; a failure is one line naming it."""
+    for ep in importlib.metadata.entry_points(group="hydrosph"):
+        if ep.name in blocked or pm.get_plugin(ep.name) is not None:
+            continue
+        dist = getattr(getattr(ep, "dist", None), "name", "?")
+        try:
+            plugin = ep.load()
+        except Exception as exc:
+            raise PluginError(
+                f"plugin '{ep.name}' (entry point '{ep.value}' of the package '{dist}') "
+                f"failed to import: {type(exc).__name__}: {exc}; fix or uninstall that package, "
+                f"or skip it with HYDROSPH_BLOCK_PLUGINS={ep.name}") from None
+        _register(pm, plugin, ep.name)
+
+
+def _check_hooks(pm: pluggy.PluginManager) -> None:
+    """Every ``hydrosph_*`` function of a plugin must be a hook of hydrosph.hookspecs (a misspelt
+    hook would otherwise never be called)."""
+    known = [n for n in vars(hookspecs) if n.startswith("hydrosph_")]
+    for plugin in pm.get_plugins():
+        for name in dir(plugin):
+            if name.startswith("hydrosph_") and name not in known and callable(
+                    getattr(plugin, name, None)):
+                close = difflib.get_close_matches(name, known, n=1)
+                hint = f"did you mean '{close[0]}'? " if close else ""
+                raise PluginError(
+                    f"plugin '{pm.get_name(plugin)}' defines '{name}', which is not a hydrosph "
+                    f"hook; {hint}the hooks are: {', '.join(known)}")
+    pm.check_pending()
 
 
 def build_registry(pm: pluggy.PluginManager) -> Registry:

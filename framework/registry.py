@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from . import kinds
 from .errors import PluginError
-from .fields import FieldCatalogue, core_catalogue
+from .fields import TENSOR2, FieldCatalogue, core_catalogue
 from .terms import AFTER_STEP, STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
 
 
@@ -54,45 +55,61 @@ class Registry:
         self._add(self.terms, "term", cls.name, cls)
 
     def add_material(self, cls) -> None:
+        """Register a material (:class:`hydrosph.kinds.Material` or the same attributes)."""
+        kinds.check_material(cls, self.current_plugin)
         for spec in getattr(cls, "fields", ()):
             self.fields.add(spec, owner=f"material '{cls.type}'")
         self._add(self.materials, "material", cls.type, cls)
 
     def add_case(self, cls) -> None:
+        """Register a case (:class:`hydrosph.kinds.Case` or the same attributes)."""
+        kinds.check_case(cls, self.current_plugin)
         self._add(self.cases, "case", cls.type, cls)
 
     def add_kernel(self, cls) -> None:
+        """Register a kernel (:class:`hydrosph.kinds.Kernel` or the same attributes)."""
+        kinds.check_kernel(cls, self.current_plugin)
         self._add(self.kernels, "kernel", cls.type, cls)
 
     def add_integrator(self, cls) -> None:
+        """Register an integrator (:class:`hydrosph.kinds.Integrator` or the same attributes)."""
+        kinds.check_integrator(cls, self.current_plugin)
         self._add(self.integrators, "integrator", cls.type, cls)
 
     def check_fields(self) -> None:
-        """After all plugins registered: every declared field must exist in the catalogue."""
+        """After all plugins registered: every declared field exists and has the right role."""
         for entry in self.terms.values():
             for cls in (entry.obj, *entry.obj.companions):
-                for attr in ("reads", "writes", "overrides", "constrains", "accumulates"):
-                    for name in getattr(cls, attr):
-                        if name not in self.fields:
-                            raise PluginError(
-                                f"term '{cls.name}' (plugin '{entry.plugin}') {attr} unknown field "
-                                f"'{name}'; declare it in the term's `fields` or use one of: "
-                                f"{', '.join(sorted(self.fields.names()))}"
-                            )
-                for name in (*cls.writes, *cls.overrides):
-                    if self.fields[name].role != "derived":
-                        raise PluginError(
-                            f"term '{cls.name}' writes '{name}', a {self.fields[name].role} "
-                            f"field; a term may write only derived fields (add into "
-                            f"accumulators with `accumulates`)"
-                        )
-                for name in cls.accumulates:
-                    if self.fields[name].role != "accumulator":
-                        raise PluginError(
-                            f"term '{cls.name}' accumulates into '{name}', which is not an "
-                            f"accumulator field; declare it under `writes` instead"
-                        )
+                self._check_known(cls, entry.plugin)
+                self._check_roles(cls)
                 self._check_constraint(cls)
+
+    def _check_known(self, cls, plugin: str) -> None:
+        for attr in ("reads", "writes", "overrides", "constrains", "accumulates"):
+            for name in getattr(cls, attr):
+                if name not in self.fields:
+                    raise PluginError(
+                        f"term '{cls.name}' (plugin '{plugin}') {attr} unknown field "
+                        f"'{name}'; declare it in the term's `fields` or use one of: "
+                        f"{', '.join(sorted(self.fields.names()))}")
+
+    def _check_roles(self, cls) -> None:
+        for name in (*cls.writes, *cls.overrides):
+            if self.fields[name].role != "derived":
+                raise PluginError(
+                    f"term '{cls.name}' writes '{name}', a {self.fields[name].role} field; a "
+                    f"term may write only derived fields (add into accumulators with "
+                    f"`accumulates`)")
+        for name in cls.accumulates:
+            if self.fields[name].role != "accumulator":
+                raise PluginError(
+                    f"term '{cls.name}' accumulates into '{name}', which is not an "
+                    f"accumulator field; declare it under `writes` instead")
+        corr = cls.gradient_correction
+        if corr is not None and (corr not in cls.writes or self.fields[corr].components != TENSOR2):
+            raise PluginError(
+                f"term '{cls.name}': gradient_correction {corr!r} must be a field the term "
+                f"writes, with the components {', '.join(TENSOR2)} (the matrix L of Eq 15)")
 
     def _check_constraint(self, cls) -> None:
         """Constraint terms (run after each step) rewrite state fields and nothing else."""
@@ -126,11 +143,25 @@ def _check_term(cls, plugin: str) -> None:
         raise PluginError(f"term '{cls.name}' (plugin '{plugin}') has unknown stage "
                           f"{cls.stage!r}; use one of {', '.join(STAGE_KIND)}")
     kind = STAGE_KIND[cls.stage]
-    if kind == "pair" and not (issubclass(cls, PairTerm) and cls.pair is not None):
-        raise PluginError(f"term '{cls.name}' is in pair stage '{cls.stage}' and must be a "
-                          f"PairTerm with a jitted `pair` function")
-    if kind == "particle" and not (issubclass(cls, ParticleTerm) and cls.particle is not None):
-        raise PluginError(f"term '{cls.name}' is in particle stage '{cls.stage}' and must be a "
-                          f"ParticleTerm with a jitted `particle` function")
+    if kind == "pair" and not (issubclass(cls, PairTerm) and _jitted(cls.pair)):
+        raise PluginError(f"term '{cls.name}' (plugin '{plugin}') is in pair stage "
+                          f"'{cls.stage}' and must be a PairTerm with `pair` a "
+                          f"numba.njit(inline='always') function")
+    if kind == "particle" and not (issubclass(cls, ParticleTerm) and _jitted(cls.particle)):
+        raise PluginError(f"term '{cls.name}' (plugin '{plugin}') is in particle stage "
+                          f"'{cls.stage}' and must be a ParticleTerm with `particle` a "
+                          f"numba.njit(inline='always') function")
+    if kind == "pair" and cls.finish is not None and not _jitted(cls.finish):
+        raise PluginError(f"term '{cls.name}' (plugin '{plugin}'): `finish` must be a "
+                          f"numba.njit(inline='always') function")
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, TermParams)):
         raise PluginError(f"term '{cls.name}': Params must subclass hydrosph.terms.TermParams")
+    for other in cls.reads_params:
+        if not (isinstance(other, str) and other.isidentifier()):
+            raise PluginError(f"term '{cls.name}': reads_params must list term names "
+                              f"(got {other!r})")
+
+
+def _jitted(fn) -> bool:
+    """A numba dispatcher (what the generated passes can import and inline)."""
+    return fn is not None and hasattr(fn, "py_func")

@@ -2,14 +2,16 @@
 
 The order is derived, never hand-written: the fixed stages run in order (see
 :data:`hydrosph.terms.STAGES`); inside a particle stage terms are sorted so that every producer
-runs before its readers; all terms of a pair stage share one pass over the neighbours. The
-scheduler refuses to build a plan - naming the term and the field - when a read field has no
-producer, a producer runs too late, two terms own one field, a requirement is not provided, or a
-cycle exists.
+runs before its readers (stdlib ``graphlib``, which also names the actual cycle); all terms of a
+pair stage share one pass over the neighbours. :func:`build_plan` runs one named check after the
+other and refuses to build a plan - naming the term and the field - when a requirement is not
+provided, two terms own one field, an override has no earlier owner or a reader in between, a
+read field has no producer or one that runs too late, or a cycle exists.
 """
 
 from __future__ import annotations
 
+import graphlib
 from dataclasses import dataclass
 
 from .errors import PlanError
@@ -44,6 +46,8 @@ class Plan:
     passes: tuple[Pass, ...]
     provided: frozenset[str]
     fields: object  # FieldCatalogue
+    #: the field holding the kernel-gradient correction matrix (None: no corrector enabled)
+    corrector: str | None = None
 
     @property
     def terms(self) -> tuple[ActiveTerm, ...]:
@@ -55,7 +59,11 @@ class Plan:
 
     @property
     def use_kgc(self) -> bool:
-        return "corrected_gradient" in self.provided
+        return self.corrector is not None
+
+    def produced(self) -> set[str]:
+        """Every field a term of the plan writes or adds into."""
+        return {f for t in self.terms for f in (*t.cls.writes, *t.cls.accumulates)}
 
     def gradient_of(self, t: ActiveTerm) -> str:
         """The kernel gradient a pair term gets: plain, corrected or symmetric."""
@@ -68,41 +76,55 @@ class Plan:
         lines = [f"Plan: {len(self.terms)} terms in {len(self.passes)} passes "
                  f"({sum(p.kind == 'pair' for p in self.passes)} over the neighbour list)"]
         if self.use_kgc:
-            lines.append("  kernel gradient: KGC-corrected (Eq 15-16) for terms that use it")
+            lines.append(f"  kernel gradient: KGC-corrected (Eq 15-16, matrix "
+                         f"'{self.corrector}') for terms that use it")
         else:
             lines.append("  kernel gradient: plain (no corrector enabled)")
+        enabled = set(self.term_names)
         for k, p in enumerate(self.passes, 1):
             lines.append(f"  {k}. {p.stage} [{p.kind} pass]")
             for t in p.terms:
-                bits = []
-                if t.cls.reads:
-                    bits.append("reads " + ", ".join(t.cls.reads))
-                if t.cls.writes:
-                    bits.append("writes " + ", ".join(t.cls.writes))
-                if t.cls.overrides:
-                    bits.append("overrides " + ", ".join(t.cls.overrides) + " on its particles")
-                if t.cls.accumulates:
-                    bits.append("adds to " + ", ".join(t.cls.accumulates))
-                if t.cls.constrains:
-                    bits.append("bounds " + ", ".join(t.cls.constrains) + " after each step")
-                if p.kind == "pair" and self.gradient_of(t) != "plain":
-                    bits.append(f"{self.gradient_of(t)} gradient")
-                on = t.params.on or t.cls.default_on
-                if on:
-                    bits.append("on " + ", ".join(on))
-                between = t.params.between or t.cls.default_between
-                if p.kind == "pair" and between:
-                    bits.append("only between " + ", ".join("-".join(s) for s in between))
                 eq = f" ({t.cls.equations})" if t.cls.equations else ""
                 via = f" [with {t.config_key}]" if t.config_key != t.name else ""
-                lines.append(f"     - {t.name}{eq}{via}: " + "; ".join(bits))
+                lines.append(f"     - {t.name}{eq}{via}: " + "; ".join(
+                    self._describe(t, p.kind, enabled)))
         if integrated:
             lines.append("  integrated: " + ", ".join(f"{s} <- {r}" for s, r in integrated))
         return "\n".join(lines)
 
+    def _describe(self, t: ActiveTerm, kind: str, enabled: set[str]) -> list[str]:
+        c = t.cls
+        bits = [f"{verb} " + ", ".join(names) + tail for verb, names, tail in (
+            ("reads", c.reads, ""), ("writes", c.writes, ""),
+            ("overrides", c.overrides, " on its particles"), ("adds to", c.accumulates, ""),
+            ("bounds", c.constrains, " after each step")) if names]
+        if c.reads_params:
+            bits.append("follows the parameters of " + ", ".join(
+                n + ("" if n in enabled else " (not enabled)") for n in c.reads_params))
+        if kind == "pair" and self.gradient_of(t) != "plain":
+            bits.append(f"{self.gradient_of(t)} gradient")
+        on = t.params.on or c.default_on
+        if on:
+            bits.append("on " + ", ".join(on))
+        between = t.params.between or c.default_between
+        if kind == "pair" and between:
+            bits.append("only between " + ", ".join("-".join(s) for s in between))
+        return bits
+
 
 def build_plan(selected: dict[str, TermParams], registry: Registry) -> Plan:
     """Compose a plan from ``{term_name: params}`` (disabled terms are skipped)."""
+    active = _activate(selected, registry)
+    provided = _check_requirements(active, registry)
+    owner = _check_owners(active)
+    _check_overrides(active, owner)
+    edges = _check_reads(active, registry)
+    passes = tuple(_order(active, edges))
+    return Plan(passes, provided, registry.fields, _corrector(active))
+
+
+def _activate(selected: dict[str, TermParams], registry: Registry) -> list[ActiveTerm]:
+    """The enabled terms and their companions, in the order of ``selected``."""
     active: list[ActiveTerm] = []
     for key, params in selected.items():
         if key not in registry.terms:
@@ -112,9 +134,12 @@ def build_plan(selected: dict[str, TermParams], registry: Registry) -> Plan:
             continue
         cls = registry.terms[key].obj
         active.append(ActiveTerm(cls, params, key))
-        for comp in cls.companions:
-            active.append(ActiveTerm(comp, params, key))
+        active.extend(ActiveTerm(comp, params, key) for comp in cls.companions)
+    return active
 
+
+def _check_requirements(active: list[ActiveTerm], registry: Registry) -> frozenset[str]:
+    """Every ``requires`` is in some enabled term's ``provides``."""
     provided = frozenset(p for t in active for p in t.cls.provides)
     for t in active:
         for req in t.cls.requires:
@@ -123,9 +148,12 @@ def build_plan(selected: dict[str, TermParams], registry: Registry) -> Plan:
                 raise PlanError(
                     f"term '{t.name}' requires '{req}', which no enabled term provides; "
                     + (f"enable terms.{can[0]}" if can else "no registered term provides it")
-                    + f" or disable terms.{t.config_key}"
-                )
+                    + f" or disable terms.{t.config_key}")
+    return provided
 
+
+def _check_owners(active: list[ActiveTerm]) -> dict[str, ActiveTerm]:
+    """A derived field has exactly one writer; returns field -> owner."""
     owner: dict[str, ActiveTerm] = {}
     for t in active:
         for fname in t.cls.writes:
@@ -133,101 +161,115 @@ def build_plan(selected: dict[str, TermParams], registry: Registry) -> Plan:
                 raise PlanError(
                     f"field '{fname}' is written by two terms: '{owner[fname].name}' and "
                     f"'{t.name}'; a derived field has one owner - disable one of them, or make "
-                    f"the field an accumulator"
-                )
+                    f"the field an accumulator")
             owner[fname] = t
-    overridden: dict[str, list[ActiveTerm]] = {}
-    for t in active:
-        for fname in t.cls.overrides:
+    return owner
+
+
+def _check_overrides(active: list[ActiveTerm], owner: dict[str, ActiveTerm]) -> None:
+    """An override runs after its field's owner, and nobody reads the field in between."""
+    for o in active:
+        for fname in o.cls.overrides:
             if fname not in owner:
                 raise PlanError(
-                    f"term '{t.name}' overrides field '{fname}' on its particles, but no enabled "
-                    f"term writes it; enable its owner or disable terms.{t.config_key}")
-            if STAGE_ORDER[owner[fname].stage] >= STAGE_ORDER[t.stage]:
+                    f"term '{o.name}' overrides field '{fname}' on its particles, but no enabled "
+                    f"term writes it; enable its owner or disable terms.{o.config_key}")
+            first = STAGE_ORDER[owner[fname].stage]
+            if first >= STAGE_ORDER[o.stage]:
                 raise PlanError(
-                    f"term '{t.name}' (stage {t.stage}) overrides field '{fname}', whose owner "
+                    f"term '{o.name}' (stage {o.stage}) overrides field '{fname}', whose owner "
                     f"'{owner[fname].name}' runs in stage {owner[fname].stage}; an override must "
                     f"run in a later stage")
-            overridden.setdefault(fname, []).append(t)
-    for fname, terms in overridden.items():
-        first = STAGE_ORDER[owner[fname].stage]
-        for o in terms:
             for t in active:
-                if t is o or fname not in t.cls.reads:
-                    continue
-                if first < STAGE_ORDER[t.stage] <= STAGE_ORDER[o.stage]:
+                if t is not o and fname in t.cls.reads and (
+                        first < STAGE_ORDER[t.stage] <= STAGE_ORDER[o.stage]):
                     raise PlanError(
                         f"term '{t.name}' (stage {t.stage}) reads field '{fname}' between its "
                         f"owner '{owner[fname].name}' and the override by '{o.name}' (stage "
                         f"{o.stage}); it would see a half-updated field - move it after "
                         f"stage {o.stage}")
+
+
+def _check_reads(active: list[ActiveTerm], registry: Registry) -> dict[str, set[str]]:
+    """Every non-state field a term reads has an enabled producer in an earlier stage (or
+    earlier in the same particle stage). Returns the producer -> readers edges."""
     producers: dict[str, list[ActiveTerm]] = {}
     for t in active:
         for fname in (*t.cls.writes, *t.cls.accumulates):
             producers.setdefault(fname, []).append(t)
-
-    edges: dict[str, set[str]] = {t.name: set() for t in active}  # producer -> readers
+    edges: dict[str, set[str]] = {t.name: set() for t in active}
     for t in active:
-        reads = list(t.cls.reads)
-        for fname in reads:
-            spec = registry.fields[fname]
-            if spec.role == "state":
+        for fname in t.cls.reads:
+            if registry.fields[fname].role == "state":
                 continue
             prods = [p for p in producers.get(fname, []) if p.name != t.name]
             if not prods:
-                can = sorted({e.name for e in registry.terms.values()
-                              if fname in (*e.obj.writes, *e.obj.accumulates)
-                              or any(fname in (*c.writes, *c.accumulates) for c in e.obj.companions)})
-                hint = f"enable one of: {', '.join(can)}" if can else "no registered term produces it"
-                raise PlanError(
-                    f"term '{t.name}' reads field '{fname}' ({spec.long_name} [{spec.units}]), "
-                    f"but no enabled term writes it; {hint}, or disable terms.{t.config_key}"
-                )
+                raise PlanError(_no_producer(t, fname, registry))
             for p in prods:
-                ps, ts = STAGE_ORDER[p.stage], STAGE_ORDER[t.stage]
-                if ps > ts:
-                    raise PlanError(
-                        f"term '{t.name}' (stage {t.stage}) reads field '{fname}', which term "
-                        f"'{p.name}' produces later (stage {p.stage}); move one of them"
-                    )
-                if ps == ts:
-                    if STAGE_KIND[t.stage] == "pair":
-                        raise PlanError(
-                            f"term '{t.name}' reads field '{fname}', produced by '{p.name}' in the "
-                            f"same pair stage '{t.stage}' (one pass over the neighbours); move "
-                            f"'{t.name}' to a later stage"
-                        )
+                if _same_stage_dependency(p, t, fname):
                     edges[p.name].add(t.name)
+    return edges
 
+
+def _no_producer(t: ActiveTerm, fname: str, registry: Registry) -> str:
+    spec = registry.fields[fname]
+    can = sorted({e.name for e in registry.terms.values()
+                  if any(fname in (*c.writes, *c.accumulates) for c in (e.obj, *e.obj.companions))})
+    hint = f"enable one of: {', '.join(can)}" if can else "no registered term produces it"
+    return (f"term '{t.name}' reads field '{fname}' ({spec.long_name} [{spec.units}]), but no "
+            f"enabled term writes it; {hint}, or disable terms.{t.config_key}")
+
+
+def _same_stage_dependency(p: ActiveTerm, t: ActiveTerm, fname: str) -> bool:
+    """Check producer ``p`` against reader ``t``; True when ``p`` must run first in the same
+    particle stage."""
+    ps, ts = STAGE_ORDER[p.stage], STAGE_ORDER[t.stage]
+    if ps > ts:
+        raise PlanError(f"term '{t.name}' (stage {t.stage}) reads field '{fname}', which term "
+                        f"'{p.name}' produces later (stage {p.stage}); move one of them")
+    if ps == ts and STAGE_KIND[t.stage] == "pair":
+        raise PlanError(
+            f"term '{t.name}' reads field '{fname}', produced by '{p.name}' in the same pair "
+            f"stage '{t.stage}' (one pass over the neighbours); move '{t.name}' to a later stage")
+    return ps == ts
+
+
+def _order(active: list[ActiveTerm], edges: dict[str, set[str]]) -> list[Pass]:
+    """One pass per non-empty stage; particle stages in dependency order."""
     passes = []
     for stage, kind in STAGES:
         here = [t for t in active if t.stage == stage]
-        if not here:
-            continue
-        if kind == "particle":
-            here = _toposort(here, edges)
-        passes.append(Pass(stage, kind, tuple(here)))
-    return Plan(tuple(passes), provided, registry.fields)
+        if here:
+            passes.append(Pass(stage, kind, tuple(
+                _toposort(here, edges) if kind == "particle" else here)))
+    return passes
 
 
 def _toposort(terms: list[ActiveTerm], edges: dict[str, set[str]]) -> list[ActiveTerm]:
-    by_name = {t.name: t for t in terms}
-    indeg = {t.name: 0 for t in terms}
-    for a in by_name:
-        for b in edges[a]:
-            if b in indeg:
-                indeg[b] += 1
-    order: list[ActiveTerm] = []
-    ready = [t.name for t in terms if indeg[t.name] == 0]  # ties: term name order (stable sums)
-    while ready:
-        a = ready.pop(0)
-        order.append(by_name[a])
-        for b in sorted(edges[a]):
-            if b in indeg:
-                indeg[b] -= 1
-                if indeg[b] == 0:
-                    ready.append(b)
-    if len(order) != len(terms):
-        left = [n for n, d in indeg.items() if d > 0]
-        raise PlanError("Cycle detected between terms: " + " -> ".join(left + left[:1]))
-    return order
+    """Producers before readers; ties keep the order of ``terms`` (stable sums)."""
+    index = {t.name: k for k, t in enumerate(terms)}
+    graph = graphlib.TopologicalSorter()
+    for t in terms:
+        graph.add(t.name, *[p for p, readers in edges.items() if t.name in readers and p in index])
+    try:
+        graph.prepare()
+    except graphlib.CycleError as exc:
+        cycle = exc.args[1]
+        raise PlanError("Cycle detected between terms: " + " -> ".join(cycle)
+                        + "; each reads a field another one writes - move one to another "
+                          "stage or drop one of the reads") from None
+    order: list[str] = []
+    while graph.is_active():
+        ready = sorted(graph.get_ready(), key=index.get)
+        order.extend(ready)
+        graph.done(*ready)
+    return [terms[index[n]] for n in order]
+
+
+def _corrector(active: list[ActiveTerm]) -> str | None:
+    """The field of the (single) enabled kernel-gradient corrector."""
+    correctors = [t for t in active if t.cls.gradient_correction]
+    if len(correctors) > 1:
+        raise PlanError("two kernel-gradient correctors are enabled: " + ", ".join(
+            f"'{t.name}'" for t in correctors) + "; enable one of them")
+    return correctors[0].cls.gradient_correction if correctors else None

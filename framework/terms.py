@@ -31,9 +31,11 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from .errors import PluginError
 from .fields import FieldSpec
+from .params import Params
 
 #: The fixed stages of one evaluation of the rates, in execution order, with their loop kind.
 #: Terms of one pair stage share a single pass over the neighbour list.
@@ -59,14 +61,12 @@ MOVING = ("fluid", "solid")
 BULK_PAIRS = (("fluid", "fluid"), ("fluid", "solid"), ("fluid", "wall"), ("solid", "solid"))
 
 
-class TermParams(BaseModel):
-    """Base of every term's parameter model (frozen, unknown keys rejected).
+class TermParams(Params):
+    """Base of every term's parameter model (frozen, unknown keys rejected, strict numbers).
 
     ``enabled`` toggles the term; ``between`` (pair terms) / ``on`` (particle terms) restrict it
     to bodies or materials by name.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     enabled: bool = Field(True, description="include this term in the plan")
     between: list[tuple[str, str]] | None = Field(
@@ -108,6 +108,12 @@ class Term:
     default_between: ClassVar[tuple[tuple[str, str], ...]] = ()
     requires: ClassVar[tuple[str, ...]] = ()
     provides: ClassVar[tuple[str, ...]] = ()
+    #: Other terms whose parameters ``constants()`` reads through ``ctx.terms`` (e.g. the wall
+    #: pressure follows gravity's g); reading an undeclared one is an error. Shown in the plan.
+    reads_params: ClassVar[tuple[str, ...]] = ()
+    #: A kernel-gradient corrector names the TENSOR2 field (xx, xy, yx, yy) that holds its
+    #: correction matrix L_i (KGC: ``"L"``); pair terms then receive L_i grad W (Eq 15).
+    gradient_correction: ClassVar[str | None] = None
     #: New fields this term introduces into the catalogue.
     fields: ClassVar[tuple[FieldSpec, ...]] = ()
     #: Terms enabled together with this one, sharing its params (not configurable on their own).
@@ -132,6 +138,12 @@ class Term:
             elif isinstance(value, (int, float)):
                 out[key] = float(value)
         return out
+
+    @classmethod
+    def initial_state(cls, params: TermParams, init) -> None:
+        """Adjust the initial state once at set-up, before the particle masses are computed
+        (gravity: the hydrostatic density of bodies with a free surface). ``init`` is a
+        :class:`hydrosph.bodies.InitialState`. The default does nothing."""
 
     @classmethod
     def kind(cls) -> str:
@@ -163,14 +175,52 @@ class ParticleTerm(Term):
 
 
 class PlanContext:
-    """What a term may consult when packing constants: resolution, kernel, materials, bodies."""
+    """What a term may consult when packing constants: resolution, kernel, materials, bodies.
+
+    ``terms`` holds the parameters of the *enabled* terms this term declared in
+    ``reads_params`` (absent when that term is not enabled); reading any other raises a
+    :class:`~hydrosph.errors.PluginError`. Raise :class:`~hydrosph.errors.ConfigError` from
+    ``constants()`` for a combination of parameters that cannot work: it reaches the user as
+    one message (exit 2), where any other exception is a plugin defect.
+    """
 
     def __init__(self, dx: float, h: float, kernel, materials: dict, body_names: list[str],
-                 terms: dict | None = None):
+                 terms: dict | None = None, reader: type[Term] | None = None):
         self.dx = dx
         self.h = h
         self.kernel = kernel
         self.materials = materials
         self.body_names = body_names
-        #: the enabled terms' params by name (a term may follow another's, e.g. gravity's g)
-        self.terms = dict(terms or {})
+        self._enabled = {k: v for k, v in (terms or {}).items() if v.enabled}
+        self.terms = TermParamsView(self._enabled, reader)
+
+    def for_term(self, cls: type[Term]) -> "PlanContext":
+        """The context as term ``cls`` sees it (its declared ``reads_params`` only)."""
+        return PlanContext(self.dx, self.h, self.kernel, self.materials, self.body_names,
+                           self._enabled, cls)
+
+
+class TermParamsView:
+    """Read-only mapping of enabled terms' params, limited to a term's ``reads_params``."""
+
+    def __init__(self, enabled: dict, reader: type[Term] | None):
+        self._enabled = enabled
+        self._reader = reader
+
+    def _check(self, name: str) -> None:
+        if self._reader is not None and name not in self._reader.reads_params:
+            raise PluginError(
+                f"term '{self._reader.name}' reads the parameters of term '{name}' without "
+                f"declaring it; add {name!r} to {self._reader.__name__}.reads_params")
+
+    def get(self, name: str, default=None):
+        self._check(name)
+        return self._enabled.get(name, default)
+
+    def __getitem__(self, name: str):
+        self._check(name)
+        return self._enabled[name]
+
+    def __contains__(self, name: str) -> bool:
+        self._check(name)
+        return name in self._enabled

@@ -16,6 +16,7 @@ fluid-solid, fluid-wall).
 import numba
 from pydantic import Field
 
+from hydrosph.fields import FLUID
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, PlanContext, TermParams
 
@@ -44,7 +45,7 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     phi = c.h * vr / (r * r + c.eta2)
     cij = 0.5 * (f.c0[i] + f.c0[j])
     rhoij = 0.5 * (f.rho[i] + f.rho[j])
-    if f.phase[i] == 0 or f.phase[j] == 0:  # a fluid in the pair
+    if f.phase[i] == FLUID or f.phase[j] == FLUID:  # a fluid in the pair
         alpha = c.fluid_alpha
         beta = c.fluid_beta
     else:

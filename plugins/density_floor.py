@@ -22,6 +22,7 @@ import numba
 from pydantic import Field
 
 from hydrosph.errors import ConfigError
+from hydrosph.fields import FLUID
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.terms import ParticleTerm, PlanContext, TermParams
 
@@ -37,7 +38,7 @@ class DensityFloorParams(TermParams):
 @numba.njit(inline="always")
 def _particle(i, f, c):
     rho = f.rho[i]
-    if f.phase[i] != 0:  # fluids only (the EOS bounds only their pressure), whatever `on` says
+    if f.phase[i] != FLUID:  # fluids only (the EOS bounds only their pressure), whatever `on` says
         return (rho,)
     c0 = f.c0[i]
     floor = f.rho0[i] + c.pressure / (c0 * c0)
@@ -53,6 +54,7 @@ class DensityFloor(ParticleTerm):
     reads = ("rho", "rho0", "c0", "phase")
     constrains = ("rho",)
     default_on = ("fluid",)
+    reads_params = ("eos",)  # the floor follows the EOS bound fluid_min_pressure
     Params = DensityFloorParams
     particle = staticmethod(_particle)
 

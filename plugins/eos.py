@@ -8,6 +8,7 @@ water takes no tension, so weakly-compressible pressure noise cannot pull on wal
 import numba
 from pydantic import Field
 
+from hydrosph.fields import FLUID
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.terms import ParticleTerm, TermParams
 
@@ -22,7 +23,7 @@ class EOSParams(TermParams):
 def _particle(i, f, c):
     c0 = f.c0[i]
     p = c0 * c0 * (f.rho[i] - f.rho0[i])  # (Eq 8)
-    if c.bounded != 0.0 and f.phase[i] == 0 and p < c.pmin:
+    if c.bounded != 0.0 and f.phase[i] == FLUID and p < c.pmin:
         p = c.pmin
     return (p,)
 

@@ -1,4 +1,15 @@
-"""Gravity as a body force: a_i += g (the f_i of Eq 2)."""
+"""Gravity as a body force: a_i += g (the f_i of Eq 2), and the hydrostatic initial state.
+
+A fluid body that its case gives a free-surface height (``CaseGeometry.hydrostatic``) and no
+initial density starts in hydrostatic balance when gravity is enabled: the density of Eq 8
+inverted for p = rho0 |g| (surface - y),
+
+    rho = rho0 (1 + |g| (surface - y) / c0^2),
+
+so that releasing the water excites no pressure wave from the start-up.
+"""
+
+import math
 
 import numba
 from pydantic import Field
@@ -27,6 +38,14 @@ class Gravity(ParticleTerm):
     accumulates = ("a",)
     Params = GravityParams
     particle = staticmethod(_particle)
+
+    @classmethod
+    def initial_state(cls, params: GravityParams, init) -> None:
+        gabs = math.hypot(params.gx, params.gy)
+        for body in init.free_surface_bodies():  # hydrostatic start (Eq 8 inverted)
+            rho0, c0 = body.props["rho0"], body.props["c0"]
+            init.arrays["rho"][body.rows] = rho0 * (
+                1.0 + gabs * (body.surface - body.x[:, 1]) / c0 ** 2)
 
 
 @hookimpl

@@ -18,10 +18,11 @@ produces it. Clamped particles (``fixed``) have a = 0, v = 0 and v_extra = 0: th
 
 from __future__ import annotations
 
+from hydrosph.kinds import Integrator
 from hydrosph.pluginmanager import hookimpl
 
 
-class Leapfrog:
+class Leapfrog(Integrator):
     """Kick-drift-kick leapfrog, one rate evaluation per step."""
 
     type = "leapfrog"
@@ -46,7 +47,7 @@ class Leapfrog:
             y += 0.5 * dt * getattr(f, r)
 
 
-class SymplecticEuler:
+class SymplecticEuler(Integrator):
     """Semi-implicit Euler, one rate evaluation per step."""
 
     type = "symplectic_euler"

@@ -8,6 +8,7 @@ import math
 
 import numba
 
+from hydrosph.kinds import Kernel
 from hydrosph.pluginmanager import hookimpl
 
 _CS = 10.0 / (7.0 * math.pi)
@@ -56,7 +57,7 @@ def wendland_dwdr(r, h):
     return -5.0 * q * _WC2 / (h * h * h) * t * t * t
 
 
-class CubicSpline:
+class CubicSpline(Kernel):
     """Cubic B-spline (M4) kernel, the default."""
 
     type = "cubic_spline"
@@ -65,7 +66,7 @@ class CubicSpline:
     dwdr = staticmethod(cubic_dwdr)
 
 
-class WendlandC2:
+class WendlandC2(Kernel):
     """Wendland C2 kernel (no pairing instability, smoother gradients)."""
 
     type = "wendland_c2"

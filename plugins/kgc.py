@@ -56,6 +56,7 @@ class KernelGradientCorrection(PairTerm):
     reads = ("x", "m", "rho")
     writes = ("L",)
     provides = ("corrected_gradient",)
+    gradient_correction = "L"  # pair terms then get L_i grad W (Eq 15)
     fields = (FieldSpec("L", "1", "KGC correction matrix (Eq 16)", TENSOR2),)
     Params = KGCParams
     pair = staticmethod(_pair)

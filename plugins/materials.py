@@ -15,16 +15,17 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from hydrosph.fields import FieldSpec
+from hydrosph.kinds import Material
+from hydrosph.params import Params
 from hydrosph.pluginmanager import hookimpl
 
 
-class _WeaklyCompressible(BaseModel):
+class _WeaklyCompressible(Params):
     """rho0 and either a modulus (named by ``_modulus``) or c0; c0 = sqrt(modulus / rho0) (Eq 8)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
     _modulus = ""
 
     density: float = Field(gt=0, le=1e5, description="reference density rho0 [kg m-3]")
@@ -53,7 +54,7 @@ class ElasticSolidParams(_WeaklyCompressible):
                                        description="bulk modulus K [Pa]; c0 = sqrt(K/rho0)")
 
 
-class ElasticSolid:
+class ElasticSolid(Material):
     """Linear elastic solid (Eq 5-8)."""
 
     type = "elastic_solid"
@@ -64,6 +65,13 @@ class ElasticSolid:
     @staticmethod
     def properties(params: ElasticSolidParams) -> dict[str, float]:
         return {"rho0": params.density, "c0": params.c0, "G": params.shear_modulus}
+
+    @staticmethod
+    def signal_speed(params: ElasticSolidParams) -> float:
+        """The P-wave speed sqrt(c0^2 + 4G / (3 rho0)) [m s-1] (1.74 c0 for the elastic plate):
+        the fastest wave of the solid, which sets its CFL limit."""
+        c0 = params.c0
+        return math.sqrt(c0 * c0 + 4.0 * params.shear_modulus / (3.0 * params.density))
 
 
 class _CompressibilityParams(_WeaklyCompressible):
@@ -80,7 +88,7 @@ class FluidParams(_CompressibilityParams):
     viscosity: float = Field(1.0e-3, ge=0, le=1e6, description="dynamic viscosity mu [Pa s]")
 
 
-class Fluid:
+class Fluid(Material):
     """Weakly-compressible Newtonian fluid, e.g. water (Eq 4, 8)."""
 
     type = "fluid"
@@ -99,7 +107,7 @@ class WallParams(_CompressibilityParams):
     type: Literal["wall"] = "wall"
 
 
-class Wall:
+class Wall(Material):
     """Rigid wall particles (CD-SBT): fixed, pressure from the neighbouring fluid."""
 
     type = "wall"

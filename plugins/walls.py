@@ -58,6 +58,7 @@ class WallPressure(PairTerm):
     overrides = ("p",)
     default_on = ("wall",)
     default_between = (("wall", "fluid"),)
+    reads_params = ("gravity",)  # g of the extrapolation
     fields = (FieldSpec("wall_weight", "m-2",
                         "kernel sum of the fluid neighbours of a wall particle"),)
     Params = WallPressureParams
@@ -67,7 +68,7 @@ class WallPressure(PairTerm):
     @classmethod
     def constants(cls, params, ctx: PlanContext):
         g = ctx.terms.get("gravity")
-        gx, gy = (g.gx, g.gy) if g is not None and g.enabled else (0.0, 0.0)
+        gx, gy = (g.gx, g.gy) if g is not None else (0.0, 0.0)
         return {"no_tension": float(params.no_tension), "gx": gx, "gy": gy}
 
 

@@ -70,11 +70,9 @@ def test_observer_hooks_are_called(tmp_path):
     rec = Recorder()
     pm = make_plugin_manager(extra_plugins=[rec], autoload=False)
     reg = build_registry(pm)
-    from hydrosph.runner import run_simulation
-
     cfg = hydrosph.load_config(base_config(TERMS), registry=reg)
-    run_simulation(cfg, out=tmp_path / "o.nc", bodies=[hydrosph.Body("b", "solid", block())],
-                   registry=reg, plugin_manager=pm)
+    hydrosph.run(cfg, out=tmp_path / "o.nc", bodies=[hydrosph.Body("b", "solid", block())],
+                 registry=reg, plugin_manager=pm)
     assert [s for s, _ in rec.steps] == list(range(1, 11))
     assert np.isclose(rec.steps[-1][1], 1e-4)
     assert np.allclose(rec.frames, [0.0, 1e-4])

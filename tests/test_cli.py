@@ -2,7 +2,6 @@
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -82,16 +81,24 @@ def test_unstable_run_exit_1_and_keeps_partial_file(tmp_path, capsys):
 
 
 def test_console_script_installed():
-    res = subprocess.run([sys.executable, "-m", "hydrosph.cli", "--version"], capture_output=True,
+    """The `hydrosph` command that pip installed (not `python -m`) runs and exits 2 on bad
+    input."""
+    import sysconfig
+
+    script = Path(sysconfig.get_path("scripts")) / "hydrosph"
+    assert script.is_file(), f"no console script at {script}; pip install -e . installs it"
+    res = subprocess.run([str(script), "--version"], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.startswith("hydrosph ")
+    res = subprocess.run([str(script), "validate", RINGS, "--set", "dx=-1"], capture_output=True,
                          text=True)
-    assert res.returncode == 0 and "hydrosph" in res.stdout
+    assert res.returncode == 2 and "dx" in res.stderr and "Traceback" not in res.stderr
 
 
 def test_run_without_a_terminal_prints_progress_lines(tmp_path, capsys, monkeypatch):
     """Under capture (no tty) `run` logs plain progress lines instead of a bar."""
-    from hydrosph.runner import _Progress
+    from hydrosph.progress import Progress
 
-    monkeypatch.setattr(_Progress, "LINE_EVERY", 0.0)
+    monkeypatch.setattr(Progress, "LINE_EVERY", 0.0)
     assert main(["run", RINGS, *TINY, "-o", str(tmp_path / "x.nc")]) == 0
     err = capsys.readouterr().err.splitlines()
     lines = [e for e in err if e.startswith("hydrosph: t = ")]

@@ -201,7 +201,7 @@ def test_density_floor_bounds_only_the_fluid_after_a_step():
     floor = 1000.0 - 200.0 / 40.0**2                            # rho0 + p_min / c0^2
     np.testing.assert_array_equal(A["rho"][fluid], np.maximum(before[fluid], floor))
     np.testing.assert_array_equal(A["rho"][~fluid], before[~fluid])   # solids untouched
-    assert "bounds rho after each step; on fluid" in sim.plan.explain()
+    assert "bounds rho after each step; follows the parameters of eos; on fluid" in sim.plan.explain()
 
 
 def test_density_floor_keeps_an_expanding_splash_finite():

@@ -7,6 +7,7 @@ import pytest
 import hydrosph
 import naive
 from conftest import DX, H_FACTOR, base_config
+from hydrosph.fields import FLUID
 from hydrosph.simulation import Simulation
 
 H = H_FACTOR * DX
@@ -147,11 +148,11 @@ def test_third_term_of_a_pass_keeps_its_row_restriction():
         {"eos": {}, "viscosity": {}, "wall_pressure": {}, "total_lagrangian": {}},
         materials=materials))
     sim = Simulation(cfg, bodies=bodies)
-    boundary = [c.pass_ for c, *_ in sim.passes if c.pass_.stage == "boundary"][0]
+    boundary = [c.pass_ for c in sim.passes if c.stage == "boundary"][0]
     assert [t.name for t in boundary.terms][2] == "wall_pressure"
     sim.evaluate()
     A = sim.store.arrays
-    water = A["phase"] == 0
+    water = A["phase"] == FLUID
     np.testing.assert_array_equal(A["p"][water], 40.0**2 * (A["rho"][water] - 1000.0))
     assert np.all(A["wall_weight"][water] == 0.0)
 

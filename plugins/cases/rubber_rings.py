@@ -13,15 +13,15 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from hydrosph.particles import Body, CaseGeometry, ProbeRef
+from hydrosph.kinds import Case
+from hydrosph.params import Params
 from hydrosph.pluginmanager import hookimpl
 
 
-class RubberRingsParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class RubberRingsParams(Params):
     type: Literal["rubber_rings"] = "rubber_rings"
     inner_radius: float = Field(0.03, gt=0, le=10, description="inner radius of each ring [m]")
     outer_radius: float = Field(0.04, gt=0, le=10, description="outer radius of each ring [m]")
@@ -48,7 +48,7 @@ def ring_lattice(inner: float, outer: float, dx: float) -> np.ndarray:
     return np.column_stack([X[keep], Y[keep]])
 
 
-class RubberRings:
+class RubberRings(Case):
     """Two rubber rings colliding head-on (paper Fig 2-4)."""
 
     type = "rubber_rings"

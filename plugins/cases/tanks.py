@@ -22,9 +22,11 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from hydrosph.particles import Body, CaseGeometry, ProbeRef
+from hydrosph.kinds import Case
+from hydrosph.params import Params
 from hydrosph.pluginmanager import hookimpl
 
 
@@ -50,9 +52,7 @@ def tank_walls(width: float, height: float, dx: float, layers: int, right: bool 
     return np.concatenate(parts)
 
 
-class _TankBase(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class _TankBase(Params):
     fluid: str = Field("water", description="material of the fluid (under `materials:`)")
     wall: str = Field("wall", description="material of the tank walls")
     wall_layers: int = Field(3, ge=1, le=10, description="rows of wall particles [1] "
@@ -72,7 +72,7 @@ class HydrostaticTankParams(_TankBase):
     height: float = Field(0.15, gt=0, le=100, description="wall height [m]")
 
 
-class HydrostaticTank:
+class HydrostaticTank(Case):
     """Still water in a closed-bottom tank; the simplest wall test (gauge ``centre``)."""
 
     type = "hydrostatic_tank"
@@ -101,7 +101,7 @@ class DamBreakParams(_TankBase):
         return self
 
 
-class DamBreak:
+class DamBreak(Case):
     """Water column collapsing in a tank (gauges at the left wall and mid-tank)."""
 
     type = "dam_break"
@@ -141,7 +141,7 @@ class ElasticGateParams(_TankBase):
         return self
 
 
-class ElasticGate:
+class ElasticGate(Case):
     """Dam break through an elastic gate clamped at its top (Antoci et al. 2007).
 
     Water fills [0, 0.1] x [0, 0.14] against the left wall; the gate fills
@@ -203,7 +203,7 @@ class ElasticPlateParams(_TankBase):
         return self
 
 
-class ElasticPlate:
+class ElasticPlate(Case):
     """Dam break onto an elastic plate clamped at its base (Idelsohn et al. 2008, section 7.2).
 
     Tank [0, 0.584] x [0, 0.32]; water [0, 0.146] x [0, 0.292]; plate 0.012 x 0.08 standing on

@@ -1,0 +1,132 @@
+"""Set-up of bodies and fields: the geometry (from the case or the user's bodies), probes and
+gauges from the config, and the particle store filled from the materials.
+
+Order of the set-up (:func:`build_particles`): each body's rows get its material's properties
+(``rho0``, ``c0``, ``G``, ... from ``Material.properties``), its positions and velocities, and
+its density (given, or the material's rho0); then every enabled term's ``initial_state`` may
+adjust the state (gravity: the hydrostatic density of bodies with a free surface); then the
+masses follow, m = rho * volume (volume dx^2 unless the body gives one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigError, InputError
+from .fields import PHASES
+from .kinds import material_speeds
+from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
+
+
+def build_geometry(config, registry, bodies: list[Body] | None, dx: float) -> CaseGeometry:
+    """The bodies (the user's, or built by the config's case), probes and gauges, checked."""
+    if bodies is not None:
+        geo = CaseGeometry(bodies=[b.validated() for b in bodies])
+    else:
+        if config.case is None:
+            raise ConfigError("case: required (e.g. `case: {type: rubber_rings}`) unless "
+                              "bodies are given from Python: hydrosph.run(config, bodies=[...])")
+        geo = registry.cases[config.case.type].obj.build(config.case, dx)
+        geo.bodies = [b.validated() for b in geo.bodies]
+    names = [b.name for b in geo.bodies]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise InputError(f"body names must be unique; repeated: {', '.join(sorted(dup))}")
+    for b in geo.bodies:
+        if b.material not in config.materials:
+            raise ConfigError(
+                f"materials: body '{b.name}' uses material '{b.material}', which is not "
+                f"defined; defined: {', '.join(config.materials) or 'none'} - add "
+                f"materials.{b.material}")
+    for name, pc in config.probes.items():
+        if pc.body not in names:
+            raise ConfigError(f"probes.{name}.body: unknown body '{pc.body}'; bodies: "
+                              f"{', '.join(names)}")
+        body = geo.bodies[names.index(pc.body)]
+        k = int(np.argmin(np.sum((body.x - np.asarray(pc.near)) ** 2, axis=1)))
+        geo.probes[name] = ProbeRef(pc.body, k)
+    for name, gc in config.gauges.items():
+        geo.gauges[name] = float(gc.x)
+    return geo
+
+
+@dataclass
+class BodyRows:
+    """One body as stored: its rows in the store (at set-up, before any reordering)."""
+
+    name: str
+    material: str
+    phase: str
+    rows: slice
+    props: dict[str, float]   # the material's per-particle properties (rho0, c0, ...)
+    x: np.ndarray             # initial positions (n, 2) [m]
+    surface: float | None     # free-surface height [m] when the case gives one
+    rho_given: bool           # the body came with its own initial densities
+
+
+@dataclass
+class InitialState:
+    """What :meth:`hydrosph.terms.Term.initial_state` may adjust: every field array (in
+    set-up order) and the bodies; the masses are computed afterwards from ``rho``."""
+
+    arrays: dict[str, np.ndarray]
+    bodies: list[BodyRows]
+
+    def free_surface_bodies(self) -> list[BodyRows]:
+        """Bodies with a free-surface height and no density of their own."""
+        return [b for b in self.bodies if b.surface is not None and not b.rho_given]
+
+
+@dataclass
+class Particles:
+    """The result of the set-up: the store and what names its rows."""
+
+    store: ParticleStore
+    geometry: CaseGeometry
+    rows: list[BodyRows]
+    sound_speed_max: float    # the largest c0 [m s-1] of the materials in use
+    signal_speed_max: float   # the fastest wave [m s-1] (P-wave speed in solids)
+    body_offset: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def bodies(self) -> list[Body]:
+        return self.geometry.bodies
+
+
+def build_particles(config, registry, geometry: CaseGeometry, dx: float) -> Particles:
+    """Allocate the store from the field catalogue and fill it body by body."""
+    bodies = geometry.bodies
+    store = ParticleStore(registry.fields, sum(b.n for b in bodies))
+    A = store.arrays
+    rows, speeds, k = [], [], 0
+    for g, b in enumerate(bodies):
+        mat = config.materials[b.material]
+        cls = registry.materials[mat.type].obj
+        props = cls.properties(mat)
+        speeds.append(material_speeds(cls, mat))
+        sl = slice(k, k + b.n)
+        rows.append(BodyRows(b.name, b.material, cls.phase, sl, props, b.x,
+                             geometry.hydrostatic.get(b.name), b.rho is not None))
+        for name, value in props.items():
+            A[name][sl] = value
+        A["x"][sl] = b.x
+        A["x0"][sl] = b.x
+        A["v"][sl] = b.v
+        A["v"][sl][b.fixed] = 0.0
+        A["rho"][sl] = b.rho if b.rho is not None else props["rho0"]
+        A["group"][sl] = g
+        A["phase"][sl] = PHASES.index(cls.phase)
+        A["mat"][sl] = list(config.materials).index(b.material)
+        A["fixed"][sl] = b.fixed
+        k += b.n
+    init = InitialState(A, rows)
+    for name, params in config.enabled_terms().items():
+        term = registry.terms[name].obj
+        for cls in (term, *term.companions):
+            cls.initial_state(params, init)
+    for b, r in zip(bodies, rows):
+        A["m"][r.rows] = A["rho"][r.rows] * (dx ** 2 if b.volume is None else b.volume)
+    return Particles(store, geometry, rows, max(c for c, _ in speeds),
+                     max(s for _, s in speeds), {r.name: r.rows.start for r in rows})

@@ -1,0 +1,165 @@
+"""Base classes of the plugin kinds other than terms, and the checks made when one registers.
+
+A kernel, material, case or integrator may subclass the base here or merely provide the same
+attributes (a protocol); either way the registry checks it when it registers, so a defect is
+reported at start-up with the plugin's name, not as an ``AttributeError`` in the middle of a
+run. Terms have their own contract in :mod:`hydrosph.terms`.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from typing import Any, ClassVar
+
+from .errors import PluginError
+from .fields import PHASES
+from .params import Params
+
+
+class Kernel:
+    """A smoothing kernel (2D): ``w(r, h)`` and ``dwdr(r, h)``, zero beyond ``support * h``.
+
+    ``w`` and ``dwdr`` must be ``numba.njit(inline="always")`` functions defined at module
+    level (the generated passes import and inline them)."""
+
+    type: ClassVar[str] = ""
+    support: ClassVar[float] = 2.0
+    w: ClassVar[Any] = None
+    dwdr: ClassVar[Any] = None
+
+
+class Material:
+    """A material model: per-particle properties from YAML parameters.
+
+    ``Params`` is a :class:`hydrosph.params.Params` subclass with a field
+    ``type: Literal["<type>"] = "<type>"`` (the YAML tag); ``phase`` is one of
+    :data:`hydrosph.fields.PHASES`; ``properties(params)`` returns the per-particle values by
+    field name and must include ``rho0`` [kg m-3] and ``c0`` [m s-1]; ``fields`` declares
+    material fields (role ``state``, e.g. the shear modulus ``G``).
+    """
+
+    type: ClassVar[str] = ""
+    phase: ClassVar[str] = "solid"
+    Params: ClassVar[type[Params]] = Params
+    fields: ClassVar[tuple] = ()
+
+    @classmethod
+    def properties(cls, params) -> dict[str, float]:
+        raise NotImplementedError
+
+    @classmethod
+    def sound_speed(cls, params) -> float:
+        """The reference sound speed c0 [m s-1] (Eq 8): the bound of a sane particle speed."""
+        return float(cls.properties(params)["c0"])
+
+    @classmethod
+    def signal_speed(cls, params) -> float:
+        """The fastest wave [m s-1], which sets the CFL limit. Default: c0."""
+        return cls.sound_speed(params)
+
+
+class Case:
+    """A geometry generator: ``build(params, dx) -> hydrosph.CaseGeometry``.
+
+    ``Params`` as for materials (``type: Literal["<type>"]``, the YAML ``case.type``)."""
+
+    type: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = Params
+
+    @classmethod
+    def build(cls, params, dx: float):
+        raise NotImplementedError
+
+
+class Integrator:
+    """A time integrator, instantiated without arguments: ``step(self, sim, dt)`` advances
+    ``sim.f.x`` with ``sim.drift_velocity()`` and every ``(state, rate)`` pair of
+    ``sim.integrated``, calling ``sim.evaluate()`` for the rates (it sets
+    ``sim.rates_current``; set it to False when the stored rates do not belong to the new
+    state)."""
+
+    type: ClassVar[str] = ""
+
+    def step(self, sim, dt: float) -> None:
+        raise NotImplementedError
+
+
+def _fail(kind: str, cls, plugin: str, what: str) -> PluginError:
+    name = getattr(cls, "type", None) or getattr(cls, "__name__", repr(cls))
+    return PluginError(f"{kind} '{name}' from plugin '{plugin}' {what} (see hydrosph.kinds."
+                       f"{kind.title()} and docs/plugin-author.md)")
+
+
+def _check_type(kind: str, cls, plugin: str) -> None:
+    if not isinstance(cls, type):
+        raise _fail(kind, cls, plugin, "must be a class")
+    name = getattr(cls, "type", None)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise _fail(kind, cls, plugin, f"needs a snake_case `type` (got {name!r})")
+
+
+def _check_params(kind: str, cls, plugin: str) -> None:
+    model = getattr(cls, "Params", None)
+    if not (isinstance(model, type) and issubclass(model, Params)):
+        raise _fail(kind, cls, plugin, "needs `Params`, a subclass of hydrosph.params.Params")
+    tag = model.model_fields.get("type")
+    if tag is None or tag.default != cls.type:
+        raise _fail(kind, cls, plugin, f"needs a Params field `type: Literal[{cls.type!r}] = "
+                    f"{cls.type!r}` (the YAML tag)")
+
+
+def _check_callable(kind: str, cls, plugin: str, name: str, nargs: int) -> None:
+    fn = getattr(cls, name, None)
+    if not callable(fn):
+        raise _fail(kind, cls, plugin, f"needs a callable `{name}`")
+    try:
+        inspect.signature(fn).bind(*range(nargs))
+    except TypeError:
+        raise _fail(kind, cls, plugin, f"`{name}` must accept {nargs} argument(s)") from None
+
+
+def check_kernel(cls, plugin: str) -> None:
+    _check_type("kernel", cls, plugin)
+    support = getattr(cls, "support", None)
+    if not (isinstance(support, (int, float)) and math.isfinite(support) and support > 0):
+        raise _fail("kernel", cls, plugin, f"needs a positive `support` in units of h (got "
+                    f"{support!r})")
+    for name in ("w", "dwdr"):
+        if not hasattr(getattr(cls, name, None), "py_func"):
+            raise _fail("kernel", cls, plugin, f"needs `{name}(r, h)` as a numba.njit function")
+
+
+def check_material(cls, plugin: str) -> None:
+    _check_type("material", cls, plugin)
+    _check_params("material", cls, plugin)
+    if getattr(cls, "phase", None) not in PHASES:
+        raise _fail("material", cls, plugin, f"has phase {getattr(cls, 'phase', None)!r}; use "
+                    f"one of {', '.join(PHASES)}")
+    for name in ("properties", "sound_speed", "signal_speed"):
+        if name == "properties" or hasattr(cls, name):  # the speeds are optional
+            _check_callable("material", cls, plugin, name, 1)
+
+
+def material_speeds(cls, params) -> tuple[float, float]:
+    """(sound speed c0, fastest signal speed) [m s-1] of a material, with the defaults of
+    :class:`Material` for a material class that does not define them."""
+    sound = getattr(cls, "sound_speed", None)
+    c0 = float(sound(params)) if sound else float(cls.properties(params)["c0"])
+    signal = getattr(cls, "signal_speed", None)
+    return c0, (float(signal(params)) if signal else c0)
+
+
+def check_case(cls, plugin: str) -> None:
+    _check_type("case", cls, plugin)
+    _check_params("case", cls, plugin)
+    _check_callable("case", cls, plugin, "build", 2)
+
+
+def check_integrator(cls, plugin: str) -> None:
+    _check_type("integrator", cls, plugin)
+    try:
+        inspect.signature(cls).bind()
+    except TypeError:
+        raise _fail("integrator", cls, plugin, "must be instantiable without arguments") from None
+    _check_callable("integrator", cls(), plugin, "step", 2)

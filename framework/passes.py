@@ -1,0 +1,180 @@
+"""The compiled plan: each pass's generated driver with its constants and masks, ready to call.
+
+:func:`compile_plan` packs every term's constants (``Term.constants``, with the context as the
+term may see it), resolves its selection into masks, loads the generated driver
+(:mod:`hydrosph.codegen`) and compiles it for the run's argument types at once - so a plugin
+defect shows when the simulation is set up (``hydrosph plan`` compiles too), never in the
+middle of a run. A driver that does not compile is diagnosed body by body and reported as a
+:class:`~hydrosph.errors.PluginError` naming the term, its file and what is wrong (a body that
+returns the wrong number of values, or does not compile on its own).
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.core.errors import NumbaError
+
+from .codegen import PassSpec, load_pass
+from .errors import HydrosphError, PluginError
+from .terms import AFTER_STEP
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+@dataclass
+class CompiledPass:
+    """One pass of the plan, compiled: ``func(*args)`` runs it."""
+
+    spec: PassSpec
+    func: object
+    source: str
+    cached_file: Path | None
+    consts: dict[int, dict[str, float]]  # term index -> its constants
+    flat: np.ndarray                     # every constant, in the order of the generated CV
+    masks: tuple                         # the M (and, for pair passes, R) arguments
+
+    @property
+    def pass_(self):
+        return self.spec.pass_
+
+    @property
+    def stage(self) -> str:
+        return self.spec.pass_.stage
+
+    @property
+    def kind(self) -> str:
+        return self.spec.pass_.kind
+
+    def arguments(self, f, nl, h: float, r2max: float) -> tuple:
+        if self.kind == "pair":
+            return (nl.start, nl.nbr, h, r2max, f, self.flat, *self.masks)
+        return (f, self.flat, *self.masks)
+
+    def __call__(self, f, nl, h: float, r2max: float) -> None:
+        self.func(*self.arguments(f, nl, h, r2max))
+
+
+def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
+                 r2max: float = 0.0) -> tuple[list[CompiledPass], list[CompiledPass]]:
+    """(passes of the rate evaluation, constraint passes run after each step).
+
+    With ``f`` (the particle store's fields) and ``nl`` (a neighbour list) every driver is
+    compiled for their types now; without them (``hydrosph validate``) only the constants and
+    selections are checked and nothing is compiled."""
+    rates, after = [], []
+    for p in plan.passes:
+        sel = [selection.of_pair_term(t) if p.kind == "pair" else
+               (selection.of_particle_term(t), None) for t in p.terms]
+        consts = {k: _constants(t, ctx) for k, t in enumerate(p.terms)}
+        if f is None:
+            continue
+        spec = PassSpec(p, plan, kernel, tuple(m is not None for m, _ in sel),
+                        tuple(r is not None for _, r in sel),
+                        tuple(tuple(consts[k]) for k in range(len(p.terms))))
+        func, source, cached = load_pass(spec)
+        flat = np.array([float(v) for k in range(len(p.terms)) for v in consts[k].values()]
+                        or [0.0])
+        dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
+        masks = (tuple(m if m is not None else dummy for m, _ in sel),)
+        if p.kind == "pair":
+            masks += (tuple(r if r is not None else dummy[0] for _, r in sel),)
+        cp = CompiledPass(spec, func, source, cached, consts, flat, masks)
+        _compile_now(cp, f, nl, h, r2max)
+        (after if p.stage in AFTER_STEP else rates).append(cp)
+    return rates, after
+
+
+def _constants(t, ctx) -> dict[str, float]:
+    """A term's constants, with a defect in ``constants()`` reported as the term's."""
+    try:
+        consts = t.cls.constants(t.params, ctx.for_term(t.cls))
+    except HydrosphError:
+        raise
+    except Exception as exc:
+        raise PluginError(
+            f"term '{t.name}' ({_where(t.cls)}): constants() raised {type(exc).__name__}: "
+            f"{exc} (a term raises hydrosph.ConfigError for parameters that cannot work)") from exc
+    bad = [k for k, v in consts.items() if not isinstance(v, (int, float)) or isinstance(v, bool)
+           or not str(k).isidentifier()]
+    if bad:
+        raise PluginError(f"term '{t.name}' ({_where(t.cls)}): constants() must return "
+                          f"identifier -> number; bad entries: {', '.join(map(str, bad))}")
+    return consts
+
+
+def _compile_now(cp: CompiledPass, f, nl, h: float, r2max: float) -> None:
+    sig = tuple(numba.typeof(a) for a in cp.arguments(f, nl, h, r2max))
+    try:
+        cp.func.compile(sig)
+    except NumbaError as exc:
+        raise PluginError(_diagnose(cp, f, exc)) from None
+
+
+def _where(cls) -> str:
+    try:
+        lines, first = inspect.getsourcelines(cls)
+        return f"{inspect.getsourcefile(cls)}:{first}"
+    except (OSError, TypeError):
+        return getattr(cls, "__module__", "?")
+
+
+def _first_lines(exc: Exception, n: int = 6) -> str:
+    text = _ANSI.sub("", str(exc)).strip().splitlines()
+    return " | ".join(line.strip() for line in text[:n] if line.strip())
+
+
+def _declared(spec: PassSpec, names) -> str:
+    fields = spec.plan.fields
+    return ", ".join(f"{n} ({fields[n].ncomp})" for n in names) or "nothing"
+
+
+def _diagnose(cp: CompiledPass, f, exc: Exception) -> str:
+    """Find the body that breaks the driver's compilation; one message naming it."""
+    spec = cp.spec
+    ftype = numba.typeof(f)
+    for k, t in enumerate(spec.pass_.terms):
+        const = cp.func.py_func.__globals__[f"_C{k}"](*(cp.consts[k].values() or [0.0]))
+        ctype = numba.typeof(const)
+        if spec.pass_.kind == "pair":
+            body, what = t.cls.pair, "pair"
+            args = (types.intp, types.int64) + (types.float64,) * 6 + (ftype, ctype)
+            names = (*t.cls.writes, *t.cls.overrides, *t.cls.accumulates)
+        else:
+            body, what = t.cls.particle, "particle"
+            args = (types.intp, ftype, ctype)
+            names = spec.outputs(k)
+        problem = _check_body(body, args, spec.ncomp(names))
+        if problem is None and spec.pass_.kind == "pair" and t.cls.finish is not None:
+            n_own = spec.ncomp((*t.cls.writes, *t.cls.overrides))
+            what, names = "finish", (*t.cls.writes, *t.cls.overrides)
+            problem = _check_body(t.cls.finish, (types.intp, types.UniTuple(types.float64, n_own),
+                                                 ftype, ctype), n_own)
+        if problem is not None:
+            return (f"term '{t.name}' ({_where(t.cls)}): its `{what}` function {problem}; it "
+                    f"must return a tuple of floats, the components of "
+                    f"{_declared(spec, names)}, in declaration order")
+    terms = ", ".join(f"'{t.name}'" for t in spec.pass_.terms)
+    return (f"the {spec.pass_.stage} pass (terms {terms}) does not compile: "
+            f"{_first_lines(exc)}")
+
+
+def _check_body(body, args: tuple, expected: int) -> str | None:
+    try:
+        body.compile(args)
+    except NumbaError as exc:
+        return f"does not compile: {_first_lines(exc)}"
+    ret = body.overloads[args].signature.return_type
+    if not isinstance(ret, types.BaseTuple):
+        return f"returns a {ret}, not a tuple (write `return (value,)` for one value)"
+    if len(ret) != expected:
+        return f"returns {len(ret)} value(s) where {expected} are declared"
+    if not all(isinstance(e, (types.Float, types.Integer)) for e in ret):
+        return f"returns {ret}, not numbers"
+    return None
