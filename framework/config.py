@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 import yaml
 from pydantic import BaseModel, Field, ValidationError, create_model, model_validator
@@ -115,6 +115,59 @@ def _union(models: list[type[BaseModel]]):
     return Annotated[Union[tuple(models)], Field(discriminator="type")]
 
 
+class RunConfigBase(Strict):
+    """A hydrosph run. Lengths in m, times in s, SI units throughout.
+
+    The fields typed ``Any`` here (case, materials, terms) get their real types - unions of
+    the registered plugins' parameter models - in :func:`make_config_model`."""
+
+    title: str = Field("", description="free text stored in the output")
+    dx: float = Field(gt=0, le=10.0, description="initial particle spacing [m]; the "
+                      "geometry, h and the particle masses derive from it")
+    case: Any = None
+    materials: Any = None
+    kernel: KernelConfig = Field(default_factory=KernelConfig)
+    time: TimeConfig
+    output: OutputConfig
+    neighbours: NeighbourConfig = Field(default_factory=NeighbourConfig)
+    terms: Any = None
+    probes: dict[str, ProbeConfig] = Field(default_factory=dict,
+                                           description="extra tracked particles by name")
+    gauges: dict[str, GaugeConfig] = Field(
+        default_factory=dict, description="extra water-level gauges by name (the case may "
+        "define its own); output gauge_level(probe_time, gauge) [m]")
+    threads: int | None = Field(None, ge=1, le=1024, description="numba threads; null = all")
+
+    #: the registry the model was made for (names of kernels, integrators, fields)
+    _registry: ClassVar[Registry | None] = None
+
+    @model_validator(mode="after")
+    def _names(self):
+        reg = type(self)._registry
+        for where, kind, name, table in (
+                ("kernel.type", "kernel", self.kernel.type, reg.kernels),
+                ("time.integrator", "integrator", self.time.integrator, reg.integrators)):
+            if name not in table:
+                raise ValueError(f"{where}: unknown {kind} {name!r}; available: "
+                                 f"{', '.join(sorted(table))}")
+        if self.time.dt is not None and self.time.dt > self.time.t_end:
+            raise ValueError("time.dt is larger than time.t_end")
+        _check_output_fields(self.output.fields, reg)
+        return self
+
+    def listed_terms(self) -> dict[str, Any]:
+        """Every term listed under ``terms:``, enabled or not, by name."""
+        return {k: getattr(self.terms, k) for k in type(self.terms).model_fields
+                if getattr(self.terms, k) is not None}
+
+    def enabled_terms(self) -> dict[str, Any]:
+        """The listed terms with ``enabled: true``, by name."""
+        return {k: v for k, v in self.listed_terms().items() if v.enabled}
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.model_dump(mode="json", exclude_none=False), sort_keys=False)
+
+
 def make_config_model(registry: Registry) -> type[BaseModel]:
     """The RunConfig model for the registered plugins."""
     term_fields = {
@@ -125,58 +178,15 @@ def make_config_model(registry: Registry) -> type[BaseModel]:
     Terms = create_model("Terms", __base__=Params, **term_fields)
     Material = _union([e.obj.Params for e in registry.materials.values()])
     Case = _union([e.obj.Params for e in registry.cases.values()])
-    kernels = sorted(registry.kernels)
-    integrators = sorted(registry.integrators)
-
-    class RunConfig(Strict):
-        """A hydrosph run. Lengths in m, times in s, SI units throughout."""
-
-        title: str = Field("", description="free text stored in the output")
-        dx: float = Field(gt=0, le=10.0, description="initial particle spacing [m]; the "
-                          "geometry, h and the particle masses derive from it")
-        case: Case | None = Field(None, description="the geometry generator; null when bodies "
-                                  "are given from Python (hydrosph.run(config, bodies=...))")
-        materials: dict[str, Material] = Field(description="materials by name")
-        kernel: KernelConfig = Field(default_factory=KernelConfig)
-        time: TimeConfig
-        output: OutputConfig
-        neighbours: NeighbourConfig = Field(default_factory=NeighbourConfig)
-        terms: Terms = Field(default_factory=Terms, description="force terms by name; a term "
-                             "absent here is off; `enabled: false` switches a listed one off")
-        probes: dict[str, ProbeConfig] = Field(default_factory=dict,
-                                               description="extra tracked particles by name")
-        gauges: dict[str, GaugeConfig] = Field(
-            default_factory=dict, description="extra water-level gauges by name (the case may "
-            "define its own); output gauge_level(probe_time, gauge) [m]")
-        threads: int | None = Field(None, ge=1, le=1024, description="numba threads; null = all")
-
-        @model_validator(mode="after")
-        def _names(self):
-            if self.kernel.type not in kernels:
-                raise ValueError(f"kernel.type: unknown kernel {self.kernel.type!r}; "
-                                 f"available: {', '.join(kernels)}")
-            if self.time.integrator not in integrators:
-                raise ValueError(f"time.integrator: unknown integrator {self.time.integrator!r}; "
-                                 f"available: {', '.join(integrators)}")
-            if self.time.dt is not None and self.time.dt > self.time.t_end:
-                raise ValueError("time.dt is larger than time.t_end")
-            _check_output_fields(self.output.fields, registry)
-            return self
-
-        def listed_terms(self) -> dict[str, Any]:
-            """Every term listed under ``terms:``, enabled or not, by name."""
-            return {k: getattr(self.terms, k) for k in type(self.terms).model_fields
-                    if getattr(self.terms, k) is not None}
-
-        def enabled_terms(self) -> dict[str, Any]:
-            """The listed terms with ``enabled: true``, by name."""
-            return {k: v for k, v in self.listed_terms().items() if v.enabled}
-
-        def to_yaml(self) -> str:
-            return yaml.safe_dump(self.model_dump(mode="json", exclude_none=False), sort_keys=False)
-
-    RunConfig.__name__ = "RunConfig"
-    return RunConfig
+    model = create_model(
+        "RunConfig", __base__=RunConfigBase,
+        case=(Case | None, Field(None, description="the geometry generator; null when bodies "
+                                 "are given from Python (hydrosph.run(config, bodies=...))")),
+        materials=(dict[str, Material], Field(description="materials by name")),
+        terms=(Terms, Field(default_factory=Terms, description="force terms by name; a term "
+                            "absent here is off; `enabled: false` switches a listed one off")))
+    model._registry = registry
+    return model
 
 
 # --------------------------------------------------------------------------- loading

@@ -1,0 +1,478 @@
+"""The plugin contract has no silent gaps: every defect of a plugin is refused at registration
+or at set-up (``hydrosph plan``), with one message naming the plugin or term and the fix."""
+
+import os
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+
+import hydrosph
+from hydrosph.errors import ConfigError, PlanError, PluginError
+from hydrosph.pluginmanager import build_registry, make_plugin_manager
+from hydrosph.terms import PairTerm, ParticleTerm, TermParams
+
+DX = 0.01
+
+
+def config(terms, **extra):
+    cfg = {"dx": DX, "materials": {"solid": {"type": "elastic_solid", "density": 1000.0,
+                                             "shear_modulus": 1e6, "sound_speed": 50.0}},
+           "time": {"dt": 1e-5, "t_end": 1e-4}, "output": {"every": 1e-4}, "terms": terms}
+    cfg.update(extra)
+    return cfg
+
+
+def lattice(n=6):
+    g = np.arange(n) * DX
+    X, Y = np.meshgrid(g, g)
+    return [hydrosph.Body("b", "solid", np.column_stack([X.ravel(), Y.ravel()]))]
+
+
+class Plugin:
+    """A plugin object registering the given terms (and other kinds)."""
+
+    def __init__(self, terms=(), kernels=(), materials=(), cases=(), integrators=()):
+        self.terms, self.kernels, self.materials = terms, kernels, materials
+        self.cases, self.integrators = cases, integrators
+
+    @hydrosph.hookimpl
+    def hydrosph_register_terms(self, registry):
+        for t in self.terms:
+            registry.add_term(t)
+
+    @hydrosph.hookimpl
+    def hydrosph_register_kernels(self, registry):
+        for k in self.kernels:
+            registry.add_kernel(k)
+
+    @hydrosph.hookimpl
+    def hydrosph_register_materials(self, registry):
+        for m in self.materials:
+            registry.add_material(m)
+
+    @hydrosph.hookimpl
+    def hydrosph_register_cases(self, registry):
+        for c in self.cases:
+            registry.add_case(c)
+
+    @hydrosph.hookimpl
+    def hydrosph_register_integrators(self, registry):
+        for i in self.integrators:
+            registry.add_integrator(i)
+
+
+def registry_with(**kinds):
+    pm = make_plugin_manager(extra_plugins=[Plugin(**kinds)], autoload=False)
+    return pm, build_registry(pm)
+
+
+def simulation_with(term, terms=None):
+    pm, reg = registry_with(terms=[term])
+    cfg = hydrosph.load_config(config(terms or {term.name: {}}), registry=reg)
+    return hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+
+
+@numba.njit(inline="always")
+def _three(i, j, xij, yij, r, w, gx, gy, f, c):
+    return (gx, gy, w)
+
+
+@numba.njit(inline="always")
+def _one(i, j, xij, yij, r, w, gx, gy, f, c):
+    return (gx,)
+
+
+@numba.njit(inline="always")
+def _scalar(i, f, c):
+    return f.v[i, 0]
+
+
+@numba.njit(inline="always")
+def _typo(i, f, c):
+    return (f.no_such_field[i], 0.0)
+
+
+class TooMany(PairTerm):
+    """Returns three values for an acceleration (two components)."""
+    name = "too_many"
+    stage = "interaction"
+    gradient = "plain"
+    accumulates = ("a",)
+    pair = staticmethod(_three)
+
+
+class TooFew(PairTerm):
+    """Returns one value for an acceleration (two components)."""
+    name = "too_few"
+    stage = "interaction"
+    gradient = "plain"
+    accumulates = ("a",)
+    pair = staticmethod(_one)
+
+
+class NotATuple(ParticleTerm):
+    """Returns a float instead of a one-tuple."""
+    name = "not_a_tuple"
+    stage = "external"
+    reads = ("v",)
+    writes = ("p",)
+    particle = staticmethod(_scalar)
+
+
+class Typo(ParticleTerm):
+    """Reads a field that does not exist inside its body."""
+    name = "typo"
+    stage = "external"
+    accumulates = ("a",)
+    particle = staticmethod(_typo)
+
+
+@pytest.mark.parametrize("term, says", [
+    (TooMany, "returns 3 value(s) where 2 are declared"),
+    (TooFew, "returns 1 value(s) where 2 are declared"),
+    (NotATuple, "returns a float64, not a tuple (write `return (value,)`"),
+    (Typo, "does not compile"),
+])
+def test_a_body_with_the_wrong_results_is_refused_at_set_up_naming_the_term(term, says):
+    with pytest.raises(PluginError) as e:
+        simulation_with(term)
+    msg = str(e.value)
+    assert f"term '{term.name}'" in msg and says in msg, msg
+    assert "test_contract.py" in msg                 # where the term is defined
+    assert "components of a (2)" in msg or "components of p (1)" in msg
+    assert "\x1b[" not in msg and "Traceback" not in msg
+
+
+def test_plan_compiles_and_reports_a_compile_error_with_exit_2(monkeypatch, capsys, tmp_path):
+    import hydrosph.pluginmanager as pmod
+    from hydrosph.cli import main
+
+    monkeypatch.setattr(pmod, "default_registry", lambda: registry_with(terms=[TooMany]))
+    path = tmp_path / "c.yaml"
+    cfg = config({"too_many": {}}, case={"type": "rubber_rings"},
+                 materials={"rubber": {"type": "elastic_solid", "density": 1000.0,
+                                       "shear_modulus": 1e6, "sound_speed": 50.0}})
+    import yaml
+
+    path.write_text(yaml.safe_dump(cfg))
+    assert main(["plan", str(path), "--set", "dx=0.004"]) == 2
+    err = capsys.readouterr().err
+    assert "term 'too_many'" in err and "returns 3 value(s)" in err
+    assert main(["plan", str(path), "--set", "dx=0.004", "--no-compile"]) == 0
+    assert "not compiled" in capsys.readouterr().out
+
+
+def test_a_correct_plugin_term_compiles_and_runs():
+    @numba.njit(inline="always")
+    def _two(i, j, xij, yij, r, w, gx, gy, f, c):
+        return (gx, gy)
+
+    class Fine(TooMany):
+        name = "fine"
+        pair = staticmethod(_two)
+
+    sim = simulation_with(Fine)
+    sim.evaluate()
+    assert np.abs(sim.store.arrays["a"]).max() > 0
+
+
+# ------------------------------------------------------------------ registration of other kinds
+class NoDerivative:
+    type = "no_derivative"
+    support = 2.0
+    w = staticmethod(numba.njit(lambda r, h: 0.0))
+
+
+class BadPhase(hydrosph.Material):
+    type = "plasma"
+    phase = "gas"
+
+    class Params(hydrosph.Params):
+        type: str = "plasma"
+
+
+class PlainParams:
+    type = "plain"
+
+    class Params:
+        pass
+
+    @staticmethod
+    def build(params, dx):
+        return None
+
+
+class NeedsArgs(hydrosph.Integrator):
+    type = "needs_args"
+
+    def __init__(self, order):
+        self.order = order
+
+
+@pytest.mark.parametrize("kind, obj, says", [
+    ("kernels", NoDerivative, "kernel 'no_derivative' from plugin"),
+    ("materials", BadPhase, "has phase 'gas'; use one of fluid, solid, wall"),
+    ("cases", PlainParams, "needs `Params`, a subclass of hydrosph.params.Params"),
+    ("integrators", NeedsArgs, "must be instantiable without arguments"),
+])
+def test_every_plugin_kind_is_checked_when_it_registers(kind, obj, says):
+    with pytest.raises(PluginError, match=r".*") as e:
+        registry_with(**{kind: [obj]})
+    assert says in str(e.value)
+    if kind == "kernels":
+        assert "`dwdr(r, h)` as a numba.njit function" in str(e.value)
+
+
+def test_a_misspelt_hook_names_the_close_match():
+    class Misspelt:
+        @hydrosph.hookimpl
+        def hydrosph_register_term(self, registry):
+            pass
+
+    with pytest.raises(PluginError, match="defines 'hydrosph_register_term', which is not a "
+                                          "hydrosph hook; did you mean 'hydrosph_register_terms'"):
+        make_plugin_manager(extra_plugins=[Misspelt()], autoload=False)
+
+
+def test_an_entry_point_that_fails_to_import_is_one_line(tmp_path):
+    """A broken installed plugin: one line naming it and the block variable; blocking it works."""
+    site = tmp_path / "site"
+    (site / "broken_pkg").mkdir(parents=True)
+    (site / "broken_pkg" / "__init__.py").write_text("import no_such_module_anywhere\n")
+    info = site / "broken_pkg-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-pkg\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[hydrosph]\nbroken = broken_pkg\n")
+    env = dict(os.environ, PYTHONPATH=str(site) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env.pop("HYDROSPH_DISABLE_PLUGIN_AUTOLOAD", None)
+    res = subprocess.run([sys.executable, "-m", "hydrosph", "plugins"], env=env,
+                         capture_output=True, text=True)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "plugin 'broken'" in lines[0] and "ModuleNotFoundError" in lines[0]
+    assert "HYDROSPH_BLOCK_PLUGINS=broken" in lines[0]
+    res = subprocess.run([sys.executable, "-m", "hydrosph", "plugins"], capture_output=True,
+                         text=True, env=dict(env, HYDROSPH_BLOCK_PLUGINS="broken"))
+    assert res.returncode == 0 and "momentum" in res.stdout
+
+
+# ------------------------------------------------------------------ constants and parameters
+def wall_pressure_constants(gravity_enabled: bool):
+    cfg = hydrosph.load_config(config({"eos": {}, "wall_pressure": {},
+                                       "gravity": {"enabled": gravity_enabled}}))
+    sim = hydrosph.Simulation(cfg, bodies=lattice())
+    (cp,) = [c for c in sim.passes if c.stage == "boundary"]
+    return cp.consts[0]
+
+
+def test_ctx_terms_holds_only_enabled_terms():
+    assert wall_pressure_constants(True)["gy"] == -9.81
+    assert wall_pressure_constants(False)["gy"] == 0.0   # listed, but switched off
+
+
+def test_an_undeclared_read_of_another_terms_parameters_is_refused():
+    class Sneaky(ParticleTerm):
+        name = "sneaky"
+        stage = "external"
+        accumulates = ("a",)
+        particle = staticmethod(numba.njit(inline="always")(lambda i, f, c: (c.g, 0.0)))
+
+        @classmethod
+        def constants(cls, params, ctx):
+            return {"g": ctx.terms["gravity"].gy}
+
+    pm, reg = registry_with(terms=[Sneaky])
+    cfg = hydrosph.load_config(config({"sneaky": {}, "gravity": {}}), registry=reg)
+    with pytest.raises(PluginError, match="term 'sneaky' reads the parameters of term "
+                                          "'gravity' without declaring it; add 'gravity' to "
+                                          "Sneaky.reads_params"):
+        hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+    Sneaky.reads_params = ("gravity",)
+    sim = hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+    assert "follows the parameters of gravity" in sim.plan.explain()
+
+
+def test_a_failing_constants_is_reported_as_the_terms_defect():
+    class Fragile(ParticleTerm):
+        name = "fragile"
+        stage = "external"
+        accumulates = ("a",)
+        particle = staticmethod(numba.njit(inline="always")(lambda i, f, c: (0.0, 0.0)))
+
+        @classmethod
+        def constants(cls, params, ctx):
+            raise ValueError("math domain error")
+
+    pm, reg = registry_with(terms=[Fragile])
+    cfg = hydrosph.load_config(config({"fragile": {}}), registry=reg)
+    with pytest.raises(PluginError, match=r"term 'fragile' \(.*test_contract.py:\d+\): "
+                                          r"constants\(\) raised ValueError: math domain error "
+                                          r"\(a term raises hydrosph.ConfigError"):
+        hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+
+
+@pytest.mark.parametrize("override, says", [
+    ("terms.artificial_viscosity.alpha=true", "terms.artificial_viscosity.alpha: expected a "
+                                              "number (true/false is not a number), got true"),
+    ("terms.kgc.enabled=1", "terms.kgc.enabled: expected true or false, got 1"),
+    ("dx=true", "dx: expected a number"),
+    ("materials.rubber.shear_modulus=false", "materials.rubber.shear_modulus: expected a number"),
+    ("case.speed=true", "case.speed: expected a number"),
+    ("neighbours.sort=yes", "neighbours.sort: expected true or false, got \"yes\""),
+])
+def test_numbers_and_booleans_are_strict(override, says):
+    with pytest.raises(ConfigError) as e:
+        hydrosph.load_config("configs/rubber_rings.yaml", overrides=[override])
+    assert says in str(e.value)
+
+
+def test_the_cycle_error_names_the_cycle_only(registry):
+    import copy
+
+    from hydrosph.fields import FieldSpec
+    from hydrosph.registry import Registry
+    from hydrosph.scheduler import build_plan
+
+    reg = Registry()
+    reg.fields = copy.deepcopy(registry.fields)
+    for name in ("qa", "qb", "qc"):
+        reg.fields.add(FieldSpec(name, "1", f"test field {name}"))
+    body = numba.njit(inline="always")(lambda i, f, c: (0.0,))
+    for name, reads, writes in (("ta", "qb", "qa"), ("tb", "qa", "qb"), ("tc", "qa", "qc")):
+        reg.add_term(type(name, (ParticleTerm,), {"name": name, "stage": "state",
+                                                   "reads": (reads,), "writes": (writes,),
+                                                   "particle": staticmethod(body)}))
+    with pytest.raises(PlanError) as e:
+        build_plan({n: TermParams() for n in ("ta", "tb", "tc")}, reg)
+    msg = str(e.value)
+    assert "Cycle detected between terms: " in msg and "tc" not in msg
+    assert "ta -> tb -> ta" in msg or "tb -> ta -> tb" in msg
+
+
+def test_the_plan_names_the_corrector_field_it_got_from_the_term():
+    sim = hydrosph.Simulation(hydrosph.load_config(config({"kgc": {}, "continuity": {}})),
+                              bodies=lattice(), compile=False)
+    assert sim.plan.corrector == "L"
+    assert "matrix 'L'" in sim.plan.explain()
+
+
+# ------------------------------------------------------------------ physics knowledge in plugins
+def test_the_hydrostatic_start_belongs_to_gravity():
+    over = ["dx=0.02", "time.t_end=1e-3"]
+    on = hydrosph.Simulation(hydrosph.load_config("configs/hydrostatic_tank.yaml",
+                                                  overrides=over), compile=False)
+    off = hydrosph.Simulation(hydrosph.load_config(
+        "configs/hydrostatic_tank.yaml", overrides=over + ["terms.gravity.enabled=false"]),
+        compile=False)
+    water = on.store.arrays["phase"] == 0
+    y = on.store.arrays["x"][water, 1]
+    c0 = on.store.arrays["c0"][water]
+    expected = 1000.0 * (1.0 + 9.81 * (0.1 - y) / c0 ** 2)
+    np.testing.assert_allclose(on.store.arrays["rho"][water], expected, rtol=1e-14)
+    assert np.all(off.store.arrays["rho"][water] == 1000.0)
+    np.testing.assert_allclose(on.store.arrays["m"][water], expected * 0.02 ** 2, rtol=1e-14)
+
+
+def test_materials_give_their_own_wave_speeds():
+    from hydrosph.plugins.materials import ElasticSolid, ElasticSolidParams
+
+    p = ElasticSolidParams(density=2500.0, bulk_modulus=0.33e6, shear_modulus=0.5e6)
+    assert ElasticSolid.sound_speed(p) == pytest.approx(np.sqrt(0.33e6 / 2500.0))
+    ratio = ElasticSolid.signal_speed(p) / ElasticSolid.sound_speed(p)
+    assert ratio == pytest.approx(np.sqrt(1 + 4 * 0.5e6 / (3 * 0.33e6)))   # 1.74 (plate)
+
+
+def test_the_framework_knows_no_plugin_by_name():
+    """No string in framework/ code (docstrings aside) names a registered term, case, material
+    type or kernel/integrator - except the two config defaults."""
+    import ast
+    from pathlib import Path
+
+    from hydrosph.fields import PHASES
+    from hydrosph.pluginmanager import default_registry
+
+    reg = default_registry()[1]
+    names = (set(reg.terms) | set(reg.cases) | set(reg.kernels) | set(reg.integrators)
+             | set(reg.materials)) - set(PHASES) - {"leapfrog", "cubic_spline"}
+    root = Path(hydrosph.__file__).parent
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        if "testing" in path.parts:   # the naive oracles of hydrosph.testing name the terms
+            continue
+        tree = ast.parse(path.read_text())
+        docs = {id(n.body[0].value) for n in ast.walk(tree)
+                if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef)) and n.body
+                and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                    and id(node) not in docs:
+                hits = names & set(node.value.replace(".", " ").replace("'", " ").split())
+                if hits:
+                    found.append(f"{path.name}:{node.lineno}: {sorted(hits)}")
+    assert not found, found
+
+
+def test_no_phase_is_a_bare_number_in_the_plugins():
+    import re
+    from pathlib import Path
+
+    import hydrosph.plugins as plugins
+
+    root = Path(plugins.__file__).parent
+    bad = [f"{p.name}:{k}" for p in root.rglob("*.py")
+           for k, line in enumerate(p.read_text().splitlines(), 1)
+           if re.search(r"phase\[[^]]*\]\s*[!=]=\s*\d", line)]
+    assert not bad, bad
+
+
+# ------------------------------------------------------------------ output fields
+def test_a_plugin_field_can_be_written_with_its_units(tmp_path):
+    ds = hydrosph.run(hydrosph.load_config(
+        "configs/rubber_rings.yaml", overrides=[
+            "dx=0.002", "time.dt=5e-7", "time.t_end=1e-6", "output.every=1e-6",
+            "output.fields=[R, grad_v, L, a]"]), out=tmp_path / "f.nc")
+    assert ds.R.dims == ("time", "particle", "component") and ds.R.attrs["units"] == "m5 kg-1 s-2"
+    assert ds.grad_v.dims == ("time", "particle", "tensor_component")
+    assert list(ds.tensor_component.values) == ["xx", "xy", "yx", "yy"]
+    assert ds.grad_v.attrs["units"] == "s-1" and ds.L.attrs["long_name"]
+    assert ds.acceleration.attrs["units"] == "m s-2"
+    L = ds.L.isel(time=-1).values                       # KGC corrects the interior only
+    assert (L[:, 0] != 1.0).any() and (L[:, 0] == 1.0).any()
+    assert set(np.unique(ds.phase.values)) == {"solid"}
+    ds.close()
+
+
+@pytest.mark.parametrize("fields, says", [
+    ("[nope]", "output.fields: unknown field 'nope'"),
+    ("[group]", "is an integer label field"),
+    ("[p]", "is written already"),
+    ("[strain_rate]", "output.fields: no enabled term produces 'strain_rate'"),
+])
+def test_bad_output_fields_are_refused(fields, says):
+    with pytest.raises(ConfigError, match=says):
+        cfg = hydrosph.load_config("configs/rubber_rings.yaml",
+                                   overrides=["dx=0.004", f"output.fields={fields}"])
+        hydrosph.Simulation(cfg, compile=False)
+
+
+@pytest.fixture(scope="module")
+def registry():
+    from hydrosph.pluginmanager import default_registry
+
+    return default_registry()[1]
+
+
+def test_docs_list_every_hook():
+    """datasette's rule: every hook appears in the plugin author's guide."""
+    from pathlib import Path
+
+    from hydrosph import hookspecs
+
+    text = (Path(__file__).parents[1] / "docs" / "plugin-author.md").read_text()
+    missing = [n for n in vars(hookspecs) if n.startswith("hydrosph_") and n not in text]
+    assert not missing, missing
+
