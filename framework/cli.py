@@ -72,6 +72,7 @@ def cmd_compare(args) -> int:
             raise InputError(f"{out} already exists; choose another path or pass --overwrite")
     import xarray as xr
 
+    reg = _registry()[1]  # the case (and its reference data) is looked up here
     datasets = []
     try:
         for run in runs:
@@ -81,7 +82,7 @@ def cmd_compare(args) -> int:
                 raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
         texts = []
         for k, (run, ds) in enumerate(zip(runs, datasets)):
-            table, _ = compare(ds, args.reference)
+            table, _ = compare(ds, args.reference, registry=reg)
             head = f"{args.label[k]}: " if args.label else ""
             info = (f"{head}{ds.attrs.get('title', '')}\nrun: {run} (dx = "
                     f"{float(ds.attrs['dx']):g} m, {ds.sizes['particle']} particles, t = "
@@ -91,12 +92,12 @@ def cmd_compare(args) -> int:
         labels = args.label or [str(run) for run in runs]
         texts.append("Interface and solid, from the saved frames (min gap: the smallest "
                      "fluid-solid distance; pair strain: the solid's neighbour pairs):\n\n"
-                     + interface_table(datasets, labels))
+                     + interface_table(datasets, labels, registry=reg))
         print("\n\n".join(texts))
         if args.table:
             Path(args.table).write_text("\n\n".join(texts) + "\n")
         if args.plot:
-            print(f"figure: {plot(datasets, args.plot, args.reference, args.label)}")
+            print(f"figure: {plot(datasets, args.plot, args.reference, args.label, reg)}")
     finally:
         for ds in datasets:
             ds.close()
@@ -165,13 +166,14 @@ def build_parser() -> argparse.ArgumentParser:
     with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
         func=cmd_validate)
     with_config(sub.add_parser("plan", help="print the execution plan")).set_defaults(func=cmd_plan)
-    c = sub.add_parser("compare", help="compare a run's probes with the reference data "
-                       "(elastic_gate, elastic_plate): peak, time of peak, RMS; plot")
+    c = sub.add_parser("compare", help="compare a run's probes with the reference data its "
+                       "case declares: peak, time of peak, RMS; plot")
     c.add_argument("run", nargs="+", help="netCDF output(s) of `hydrosph run` (several runs of "
                    "one case: a table each, one figure with all of them)")
     c.add_argument("--label", nargs="+", help="a legend label per run (default: its dx)")
-    c.add_argument("--reference", help="folder of the reference CSVs (default: "
-                   "$HYDROSPH_REFERENCE, ../shared/reference, docs/validation/reference)")
+    c.add_argument("--reference", metavar="DIR", help="read the case's reference files from "
+                   "this folder (default: $HYDROSPH_REFERENCE, else the files shipped with the "
+                   "case)")
     c.add_argument("--plot", metavar="PNG", help="write a figure like the paper's Fig 7 / Fig 11")
     c.add_argument("--table", metavar="MD", help="write the table (markdown) to this file")
     c.add_argument("--overwrite", action="store_true", help="replace existing --plot/--table files")

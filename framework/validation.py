@@ -1,91 +1,90 @@
-"""Compare a run's probes with published data: peak, time of peak, RMS error; tables and plots.
+"""Compare a run's probes with the reference data its case declares: peak, time of peak, RMS
+error; tables and plots; interface diagnostics from the saved frames.
 
-Used by ``hydrosph compare RUN.nc`` and the validation docs. The reference data are the CSV
-files of ``shared/reference`` (provenance in their SOURCES.md), read as they are, never
-re-typed. Where they are looked for, first match wins: ``--reference DIR``,
-``$HYDROSPH_REFERENCE``, ``../shared/reference`` next to the checkout, and the unchanged copy
-in ``docs/validation/reference`` (kept identical by a test).
+Used by ``hydrosph compare RUN.nc`` and the validation docs. The case of a run (``case.type`` of
+its stored config) is looked up in the plugin registry; its class declares the reference curves
+and targets (:mod:`hydrosph.references`), and its reference files ship with it as package data
+(``--reference DIR`` or ``$HYDROSPH_REFERENCE`` read them from another folder). This module knows
+no case, file, probe or material name.
 """
 
 from __future__ import annotations
 
-import csv
-import os
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
+from .references import COMPONENTS, Series, curves_of, load, targets_of
 
-_ROOT = Path(__file__).resolve().parent.parent
-
-
-def reference_dir(explicit: str | Path | None = None) -> Path:
-    candidates = [explicit, os.environ.get("HYDROSPH_REFERENCE"),
-                  _ROOT.parent / "shared" / "reference", _ROOT / "docs" / "validation" / "reference"]
-    for c in candidates:
-        if c and (Path(c) / "SOURCES.md").exists():
-            return Path(c)
-    raise InputError("reference data not found: pass --reference DIR (the folder with "
-                     "SOURCES.md and the CSV files) or set HYDROSPH_REFERENCE")
+__all__ = ["Series", "case_class", "case_type", "compare", "interface", "interface_table",
+           "metrics", "onset", "plot", "references", "run_series"]
 
 
-def read_csv(path: Path) -> list[dict[str, str]]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+def _registry(registry=None):
+    """``registry``, or the process-wide one of the installed plugins."""
+    if registry is None:
+        from .pluginmanager import default_registry
+
+        registry = default_registry()[1]
+    return registry
 
 
-@dataclass(frozen=True)
-class Series:
-    """One reference curve: label, times [s], values [m], and whether targets apply to it."""
-
-    label: str
-    t: np.ndarray
-    y: np.ndarray
-    target: bool = False
+def _source(ds) -> str:
+    return str(ds.encoding.get("source") or "the dataset")
 
 
-def _series(rows, tcol, ycol, label, target=False, **where) -> Series:
-    sel = [r for r in rows if all(r[k] == v for k, v in where.items())]
-    t = np.array([float(r[tcol]) for r in sel])
-    y = np.array([float(r[ycol]) for r in sel])
-    order = np.argsort(t)
-    return Series(label, t[order], y[order], target)
+def _stored_config(ds) -> dict:
+    """The config the run was made with (stored in its ``config`` attribute)."""
+    import yaml
+
+    if "config" not in ds.attrs:
+        raise InputError(f"{_source(ds)}: not a hydrosph output (it has no `config` "
+                         f"attribute); give a netCDF file written by `hydrosph run`")
+    try:
+        cfg = yaml.safe_load(ds.attrs["config"]) or {}
+    except yaml.YAMLError as exc:
+        raise InputError(f"{_source(ds)}: its `config` attribute is not YAML ({exc})") from None
+    if not isinstance(cfg, dict):
+        raise InputError(f"{_source(ds)}: its `config` attribute is not a hydrosph config")
+    return cfg
 
 
-def references(case: str, ref: Path) -> dict[str, list[Series]]:
-    """Reference curves by displacement component ("dx", "dy") for a case type."""
-    if case == "elastic_gate":
-        out = {}
-        for comp in ("dx", "dy"):
-            rows = read_csv(ref / f"antoci2007_gate_tip_{comp}_experiment.csv")
-            out[comp] = [_series(rows, "t_s", f"{comp}_m", f"experiment (Antoci 2007), "
-                                 f"digitisation {d}", True, digitisation=d) for d in ("A", "B")]
-            rows = read_csv(ref / "antoci_gate_tip_numerical_comparators.csv")
-            for key in sorted({(r["method"], r["digitisation"]) for r in rows
-                               if r["component"] == comp}):
-                out[comp].append(_series(rows, "t_s", "disp_m", f"{key[0]} ({key[1]})",
-                                         method=key[0], digitisation=key[1], component=comp))
-        return out
-    if case == "elastic_plate":
-        series = [_series(read_csv(ref / "idelsohn2008_obstacle_tip_dx.csv"), "t_s", "dx_m",
-                          "PFEM (Idelsohn 2008)", True),
-                  _series(read_csv(ref / "liu2013_obstacle_tip_dx.csv"), "t_s", "dx_m",
-                          "SPH (Liu, Shao & Li 2013)")]
-        rows = read_csv(ref / "obstacle_tip_dx_other_numerical.csv")
-        for method in sorted({r["method"] for r in rows}):
-            series.append(_series(rows, "t_s", "dx_m", method, method=method))
-        return {"dx": series}
-    raise InputError(f"no reference data for case type '{case}'; available: elastic_gate, "
-                     f"elastic_plate")
+def case_type(ds) -> str:
+    """The ``case.type`` of the run's stored config ("" for a run without a case)."""
+    return str((_stored_config(ds).get("case") or {}).get("type", ""))
 
 
-PROBES = {"elastic_gate": "gate_tip", "elastic_plate": "plate_tip"}
-#: validation targets (issue 3): peak within a fraction of the reference peak, and either the
-#: time of the peak (gate) or the onset of motion, i.e. the impact (plate), within a time [s]
-TARGETS = {"elastic_gate": {"peak": 0.10, "t_peak": 0.02},
-           "elastic_plate": {"peak": 0.10, "onset": 0.01}}
+def case_class(case: str, registry=None) -> type:
+    """The registered class of case type ``case``, which must declare reference curves."""
+    reg = _registry(registry)
+    declared = sorted(n for n, e in reg.cases.items() if curves_of(e.obj))
+    listing = ", ".join(declared) or "none"
+    if not case:
+        raise InputError(f"the run has no `case` in its config (its particles were given "
+                         f"directly), so no reference data; case types that declare reference "
+                         f"data: {listing}")
+    if case not in reg.cases:
+        raise InputError(f"case type '{case}' of the run is not registered (is its plugin "
+                         f"installed?); case types that declare reference data: {listing}")
+    cls = reg.cases[case].obj
+    if not curves_of(cls):
+        raise InputError(f"no reference data for case type '{case}'; case types that declare "
+                         f"reference data: {listing}")
+    return cls
+
+
+def references(case, ref_dir=None, registry=None) -> dict[str, list[Series]]:
+    """The reference curves of a case (a case type or a case class) by displacement component
+    ("dx", "dy"), each list in the order the case declares them.
+
+    ``ref_dir`` overrides the case's reference folder (as ``--reference``).
+    """
+    cls = case_class(case, registry) if isinstance(case, str) else case
+    out: dict[str, list[Series]] = {}
+    for s in load(cls, ref_dir):
+        out.setdefault(s.component, []).append(s)
+    return out
 
 
 def onset(t: np.ndarray, y: np.ndarray, level: float = 1e-3) -> float:
@@ -112,8 +111,11 @@ def metrics(t: np.ndarray, y: np.ndarray, ref: Series) -> dict[str, float]:
     }
 
 
-def run_series(ds, case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    probe = PROBES[case]
+def run_series(ds, probe: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The probe times and the displacement components ("dx", "dy") of one probe of a run."""
+    if "probe_displacement" not in ds or "probe" not in ds.coords:
+        raise InputError(f"{_source(ds)}: no probe records (`probe_displacement`); compare "
+                         f"needs a run of a case with probes")
     if probe not in list(ds.probe.values):
         raise InputError(f"the run has no probe '{probe}'; probes: "
                          f"{', '.join(map(str, ds.probe.values)) or 'none'}")
@@ -121,52 +123,59 @@ def run_series(ds, case: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     if d.shape[0] < 2:
         raise InputError(f"the run has {d.shape[0]} probe record(s), too few to compare (a run "
                          f"that has just started?); wait for more or lower output.probe_every")
-    return ds.probe_time.values, {"dx": d[:, 0], "dy": d[:, 1]}
+    return ds.probe_time.values, {c: d[:, k] for c, k in COMPONENTS.items()}
 
 
-def _stored_config(ds) -> dict:
-    """The config the run was made with (stored in its ``config`` attribute)."""
-    import yaml
-
-    return yaml.safe_load(ds.attrs["config"]) or {}
+def _probes(refs: dict[str, list[Series]]) -> list[str]:
+    """The probes of the curves, in order of appearance."""
+    return list(dict.fromkeys(s.probe for series in refs.values() for s in series))
 
 
-def case_type(ds) -> str:
-    return (_stored_config(ds).get("case") or {}).get("type", "")
-
-
-def compare(ds, ref_dir=None) -> tuple[str, list[dict]]:
-    """The comparison table (markdown) and its rows."""
-    case = case_type(ds)
-    refs = references(case, reference_dir(ref_dir))
-    t, run = run_series(ds, case)
-    tol = TARGETS[case]
-    rows = []
-    for comp, series in refs.items():
-        for s in series:
-            m = metrics(t, run[comp], s)
-            ok = (abs(m["peak_error"]) <= tol["peak"]
-                  and abs(m["t_peak_error"]) <= tol.get("t_peak", np.inf)
-                  and abs(m["onset"] - m["ref_onset"]) <= tol.get("onset", np.inf))
-            rows.append({"component": comp, "reference": s.label, "target": s.target,
-                         "pass": ok if s.target else None, **m})
-    lines = [f"| {PROBES[case]} | reference | peak [mm] (ref) | t peak [s] (ref) | peak error | "
-             f"onset >1 mm [s] (ref) | RMS [mm] | target |",
+def _table(rows: list[dict], probes: list[str], targets) -> str:
+    """The markdown comparison table of :func:`compare`'s rows."""
+    lines = [f"| {', '.join(probes)} | reference | peak [mm] (ref) | t peak [s] (ref) | "
+             f"peak error | onset >1 mm [s] (ref) | RMS [mm] | target |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         tgt = ("met" if r["pass"] else "MISSED") if r["target"] else "-"
+        what = r["component"] if len(probes) == 1 else f"{r['probe']} {r['component']}"
         lines.append(
-            f"| {r['component']} | {r['reference']} | {1e3 * r['peak']:.1f} ({1e3 * r['ref_peak']:.1f}) | "
+            f"| {what} | {r['reference']} | {1e3 * r['peak']:.1f} ({1e3 * r['ref_peak']:.1f}) | "
             f"{r['t_peak']:.3f} ({r['ref_t_peak']:.3f}) | {100 * r['peak_error']:+.1f} % | "
             f"{r['onset']:.3f} ({r['ref_onset']:.3f}) | {1e3 * r['rms']:.2f} | {tgt} |")
-    what = [f"peak within {100 * tol['peak']:.0f} %"]
-    if "t_peak" in tol:
-        what.append(f"time of peak within {tol['t_peak']} s")
-    if "onset" in tol:
-        what.append(f"onset of motion (impact) within {tol['onset']} s")
-    lines.append(f"\nTargets ({', '.join(what)}) apply to the rows marked; the others are "
-                 f"comparisons. Onset: first time |d| > 1 mm (coarse for sparse references).")
-    return "\n".join(lines), rows
+    rule = (f"Targets ({targets.describe()}) apply to the rows marked; the others are "
+            f"comparisons." if targets else "The case declares no targets: every row is a "
+            "comparison.")
+    lines.append(f"\n{rule} Onset: first time |d| > 1 mm (coarse for sparse references).")
+    return "\n".join(lines)
+
+
+def compare(ds, ref_dir=None, registry=None) -> tuple[str, list[dict]]:
+    """The comparison table (markdown) of a run against its case's reference curves, and its
+    rows (one per curve: component, probe, reference label, target, pass, and :func:`metrics`).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A hydrosph output (its stored config names the case).
+    ref_dir : path, optional
+        A folder to read the case's reference files from instead of the shipped ones.
+    registry : hydrosph.registry.Registry, optional
+        Where the case type is looked up (default: the installed plugins).
+    """
+    cls = case_class(case_type(ds), registry)
+    refs = references(cls, ref_dir)
+    targets = targets_of(cls)
+    runs = {p: run_series(ds, p) for p in _probes(refs)}
+    rows = []
+    for comp, series in refs.items():
+        for s in series:
+            t, run = runs[s.probe]
+            m = metrics(t, run[comp], s)
+            target = s.target and bool(targets)
+            rows.append({"component": comp, "probe": s.probe, "reference": s.label,
+                         "target": target, "pass": targets.met(m) if target else None, **m})
+    return _table(rows, _probes(refs), targets), rows
 
 
 def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
@@ -218,7 +227,26 @@ def _pressure_noise(x: np.ndarray, p: np.ndarray, radius: float) -> np.ndarray:
     return out
 
 
-def interface(ds) -> dict[str, float]:
+def _phases(ds, materials: dict, registry=None) -> np.ndarray:
+    """The phase ("fluid", "solid", "wall") of each particle: the run's ``phase`` variable
+    where it has one, else each material's from the ``phase`` of its registered type."""
+    if "phase" in ds.variables:
+        phase = ds["phase"]
+        return np.asarray((phase.isel(time=0) if "time" in phase.dims else phase).values,
+                          dtype=str)
+    reg = _registry(registry)
+    by_material = {}
+    for name, m in materials.items():
+        kind = (m or {}).get("type", "")
+        if kind not in reg.materials:
+            raise InputError(f"materials.{name}: type '{kind}' is not registered (is its plugin "
+                             f"installed?), so its phase is unknown; registered material types: "
+                             f"{', '.join(sorted(reg.materials))}")
+        by_material[name] = getattr(reg.materials[kind].obj, "phase", "")
+    return np.array([by_material.get(str(m), "") for m in ds.material.values], dtype=object)
+
+
+def interface(ds, registry=None) -> dict[str, float]:
     """What the fluid-solid interface and the solid did, from a run's saved frames.
 
     * ``min_gap`` - the smallest fluid-solid particle distance over all frames, in units of dx
@@ -237,79 +265,95 @@ def interface(ds) -> dict[str, float]:
       solid's initial nearest and diagonal neighbour pairs (a tear: of order 1 or more), and
       ``t_pair_strain`` [s].
     Frames are the run's ``time`` records (``output.every``); NaN where the run has no fluid or
-    no solid."""
+    no solid. Fluid and solid are the particles of phase "fluid" and "solid": the run's ``phase``
+    variable, or (older outputs) the ``phase`` of each material's type in ``registry`` (default:
+    the installed plugins)."""
     materials = _stored_config(ds).get("materials") or {}
-    types = {name: m.get("type", "") for name, m in materials.items()}
-    mat = ds.material.values
-    fluid = np.isin(mat, [m for m, t in types.items() if t == "fluid"])
-    solid = np.isin(mat, [m for m, t in types.items() if t in ("elastic_solid", "solid")])
+    phase = _phases(ds, materials, registry)
+    fluid, solid = phase == "fluid", phase == "solid"
     dx = float(ds.attrs["dx"])
     out = {k: float("nan") for k in ("min_gap", "t_min_gap", "inside", "rho_interface",
                                       "rho_fluid", "p_noise_interface", "p_noise_fluid",
                                       "pair_strain", "t_pair_strain")}
     if not solid.any():
         return out
-    x = ds.position.values  # (time, particle, space)
     times = ds.time.values
-    s0 = x[0][solid]
-    ia, ib = _pairs(s0, 1.5 * dx)  # the initial nearest and diagonal neighbours
-    r0 = np.sqrt(((s0[ia] - s0[ib]) ** 2).sum(-1))
-    strain = np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / r0 - 1.0).max())
-                       if ia.size else 0.0 for xs in (frame[solid] for frame in x)])
+    strain = _pair_strain(ds.position.values, solid, dx)
     k = int(np.argmax(strain))
     out.update(pair_strain=float(strain[k]), t_pair_strain=float(times[k]))
     if not fluid.any():
         return out
-    rho = ds.density.values
-    rho0 = np.array([float(materials[m]["density"]) for m in mat])
-    pres = ds.pressure.values if "pressure" in ds else None
-    support = 2.0 * float(ds.attrs.get("h", 1.3 * dx))
-    gaps, inside, r_int, r_all = [], [], [], []
-    noise_int, noise_all = [], []  # squared deviations, pooled over the frames
-    for f in range(len(times)):
-        xf, xs = x[f][fluid], x[f][solid]
-        lo, hi = xs.min(axis=0) - 2 * dx, xs.max(axis=0) + 2 * dx
-        near = np.all((xf >= lo) & (xf <= hi), axis=1)
-        rel = rho[f][fluid] / rho0[fluid] - 1.0
-        r_all.append(float(rel.mean()))
-        noise = None
-        if pres is not None:
-            noise = _pressure_noise(xf, pres[f][fluid], support)
-            noise_all.append(noise[np.isfinite(noise)] ** 2)
-        if not near.any():  # no fluid near the solid in this frame
-            gaps.append(np.inf)
-            inside.append(0)
-            r_int.append(np.nan)
-            continue
-        d = _nearest(xf[near], xs) / dx
-        gaps.append(float(d.min()))
-        inside.append(int((d < 0.5).sum()))
-        band = d < 1.5
-        r_int.append(float(rel[near][band].mean()) if band.any() else np.nan)
-        if noise is not None:
-            nb = noise[near][band]
-            noise_int.append(nb[np.isfinite(nb)] ** 2)
-    k = int(np.argmin(gaps))
+    rho0 = np.array([float(materials[m]["density"]) for m in ds.material.values])
+    fr = _fluid_frames(ds, fluid, solid, rho0, dx)
+    k = int(np.argmin(fr["gaps"]))
 
     def rms(chunks):
         v = np.concatenate(chunks) if chunks else np.zeros(0)
         return float(np.sqrt(v.mean())) if v.size else float("nan")
 
-    out.update(min_gap=float(gaps[k]), t_min_gap=float(times[k]), inside=float(max(inside)),
+    r_int = fr["r_int"]
+    out.update(min_gap=float(fr["gaps"][k]), t_min_gap=float(times[k]),
+               inside=float(max(fr["inside"])),
                rho_interface=float(np.nanmean(r_int)) if np.isfinite(r_int).any() else np.nan,
-               rho_fluid=float(np.mean(r_all)),
-               p_noise_interface=rms(noise_int), p_noise_fluid=rms(noise_all))
+               rho_fluid=float(np.mean(fr["r_all"])),
+               p_noise_interface=rms(fr["noise_int"]), p_noise_fluid=rms(fr["noise_all"]))
     return out
 
 
-def interface_table(runs: list, labels: list[str]) -> str:
-    """A markdown table of :func:`interface` for several runs."""
+def _pair_strain(x: np.ndarray, solid: np.ndarray, dx: float) -> np.ndarray:
+    """Per frame of the positions ``x`` (time, particle, space), the largest strain
+    ||r|/|r0| - 1| of the solid's initial nearest and diagonal neighbour pairs."""
+    s0 = x[0][solid]
+    ia, ib = _pairs(s0, 1.5 * dx)  # the initial nearest and diagonal neighbours
+    r0 = np.sqrt(((s0[ia] - s0[ib]) ** 2).sum(-1))
+    return np.array([float(np.abs(np.sqrt(((xs[ia] - xs[ib]) ** 2).sum(-1)) / r0 - 1.0).max())
+                     if ia.size else 0.0 for xs in (frame[solid] for frame in x)])
+
+
+def _fluid_frames(ds, fluid: np.ndarray, solid: np.ndarray, rho0: np.ndarray,
+                  dx: float) -> dict[str, list]:
+    """Per frame, what :func:`interface` pools: the smallest fluid-solid gap [dx] (``gaps``),
+    the fluid within 0.5 dx (``inside``), the mean relative density near the solid and of all
+    fluid (``r_int``, ``r_all``), and the squared pressure noise there (``noise_int``,
+    ``noise_all``: arrays, pooled by the caller)."""
+    x, rho = ds.position.values, ds.density.values
+    pres = ds.pressure.values if "pressure" in ds else None
+    support = 2.0 * float(ds.attrs.get("h", 1.3 * dx))
+    out = {k: [] for k in ("gaps", "inside", "r_int", "r_all", "noise_int", "noise_all")}
+    for f in range(len(ds.time.values)):
+        xf, xs = x[f][fluid], x[f][solid]
+        lo, hi = xs.min(axis=0) - 2 * dx, xs.max(axis=0) + 2 * dx
+        near = np.all((xf >= lo) & (xf <= hi), axis=1)
+        rel = rho[f][fluid] / rho0[fluid] - 1.0
+        out["r_all"].append(float(rel.mean()))
+        noise = None
+        if pres is not None:
+            noise = _pressure_noise(xf, pres[f][fluid], support)
+            out["noise_all"].append(noise[np.isfinite(noise)] ** 2)
+        if not near.any():  # no fluid near the solid in this frame
+            out["gaps"].append(np.inf)
+            out["inside"].append(0)
+            out["r_int"].append(np.nan)
+            continue
+        d = _nearest(xf[near], xs) / dx
+        out["gaps"].append(float(d.min()))
+        out["inside"].append(int((d < 0.5).sum()))
+        band = d < 1.5
+        out["r_int"].append(float(rel[near][band].mean()) if band.any() else np.nan)
+        if noise is not None:
+            nb = noise[near][band]
+            out["noise_int"].append(nb[np.isfinite(nb)] ** 2)
+    return out
+
+
+def interface_table(runs: list, labels: list[str], registry=None) -> str:
+    """A markdown table of :func:`interface` for several runs (``registry`` as there)."""
     lines = ["| run | min fluid-solid gap [dx] (t [s]) | fluid within 0.5 dx | "
              "interface fluid rho/rho0 - 1 | all fluid rho/rho0 - 1 | "
              "pressure noise [Pa]: interface, all fluid | largest solid pair strain (t [s]) |",
              "|---|---|---|---|---|---|---|"]
     for ds, label in zip(runs, labels):
-        m = interface(ds)
+        m = interface(ds, registry)
         lines.append(f"| {label} | {m['min_gap']:.2f} ({m['t_min_gap']:.2f}) | {m['inside']:.0f} | "
                      f"{1e3 * m['rho_interface']:+.2f} ‰ | {1e3 * m['rho_fluid']:+.2f} ‰ | "
                      f"{m['p_noise_interface']:.0f}, {m['p_noise_fluid']:.0f} | "
@@ -317,11 +361,62 @@ def interface_table(runs: list, labels: list[str]) -> str:
     return "\n".join(lines)
 
 
-def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> Path:
-    """A figure like the paper's Fig 7 (gate: dx and dy) or Fig 11 (plate: dx).
+def _draw_component(ax, series: list[Series], runs: list, labels: list[str], styles, legend):
+    """One panel of :func:`plot`: the reference curves of a component and each run's probe."""
+    for s in series:
+        if s.target:
+            ax.plot(s.t, 1e3 * s.y, "o" if "A" in s.label[-1] else "s", ms=5, mfc="none",
+                    label=s.label)
+        else:
+            ax.plot(s.t, 1e3 * s.y, lw=0.9, alpha=0.7, label=s.label)
+    comp = series[0].component
+    probes = list(dict.fromkeys(s.probe for s in series))
+    for r, label, (color, ls) in zip(runs, labels, styles):
+        for probe in probes:
+            t, run = run_series(r, probe)
+            ax.plot(t, 1e3 * run[comp], color=color, ls=ls, lw=2,
+                    label=label if len(probes) == 1 else f"{label}, {probe}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"{comp} of {', '.join(probes)} [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(**legend)
 
-    ``ds`` is one run or a list of runs of the same case (an ablation: each is drawn over the
-    references, the first in black, labelled by ``labels`` or by its resolution)."""
+
+def _draw_gauges(ax, gauges: list, runs: list, labels: list[str], styles, legend):
+    """The water-level panel of :func:`plot` (no public reference data: SOURCES.md)."""
+    for r, label, (color, ls) in zip(runs, labels, styles):
+        for g in gauges:
+            if "gauge_level" not in r or g not in r.gauge.values:
+                continue
+            x = float(r.gauge_x.sel(gauge=g))
+            ax.plot(r.probe_time.values, 1e3 * r.gauge_level.sel(gauge=g).values,
+                    ls=ls, color=None if len(runs) == 1 else color,
+                    label=f"gauge {g} (x = {1e3 * x:g} mm)"
+                    + ("" if len(runs) == 1 else f", {label}"))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("water level [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(**legend)
+
+
+def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None,
+         registry=None) -> Path:
+    """A figure of the run's probes over its case's reference curves, one panel per
+    displacement component, and the water levels where the run has gauges (the gate: like the
+    paper's Fig 7; the plate: Fig 11).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset or list of them
+        One run or several runs of the same case (an ablation: each is drawn over the
+        references, the first in black).
+    out : path
+        The PNG file to write.
+    ref_dir, registry
+        As in :func:`compare`.
+    labels : list of str, optional
+        A legend label per run (default: its resolution).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -335,11 +430,10 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
                              f"{case} and {case_type(other)}")
     if labels is None:
         labels = [f"hydrosph (dx = {1e3 * float(r.attrs['dx']):g} mm)" for r in runs]
-    refs = references(case, reference_dir(ref_dir))
-    comps = list(refs)
+    refs = references(case_class(case, registry), ref_dir)
     first = runs[0]
     gauges = list(first.gauge.values) if "gauge_level" in first and first.sizes.get("gauge") else []
-    ncol = len(comps) + bool(gauges)
+    ncol = len(refs) + bool(gauges)
     fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4 if len(runs) == 1 else 5),
                              squeeze=False)
     # one run: the legend inside; several: below each panel, so that no curve is hidden
@@ -348,35 +442,10 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None) -> 
                "frameon": False})
     styles = [("k", "-")] + [(c, "--") for c in ("tab:purple", "tab:brown", "tab:olive",
                                                  "tab:cyan", "tab:pink")] * 4
-    for ax, comp in zip(axes[0], comps):
-        for s in refs[comp]:
-            if s.target:
-                ax.plot(s.t, 1e3 * s.y, "o" if "A" in s.label[-1] else "s", ms=5, mfc="none",
-                        label=s.label)
-            else:
-                ax.plot(s.t, 1e3 * s.y, lw=0.9, alpha=0.7, label=s.label)
-        for r, label, (color, ls) in zip(runs, labels, styles):
-            t, run = run_series(r, case)
-            ax.plot(t, 1e3 * run[comp], color=color, ls=ls, lw=2, label=label)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(f"{comp} of {PROBES[case]} [mm]")
-        ax.grid(alpha=0.3)
-        ax.legend(**legend)
-    if gauges:  # like the paper's Fig 8 (no public reference data: SOURCES.md)
-        ax = axes[0][-1]
-        for r, label, (color, ls) in zip(runs, labels, styles):
-            for g in gauges:
-                if "gauge_level" not in r or g not in r.gauge.values:
-                    continue
-                x = float(r.gauge_x.sel(gauge=g))
-                ax.plot(r.probe_time.values, 1e3 * r.gauge_level.sel(gauge=g).values,
-                        ls=ls, color=None if len(runs) == 1 else color,
-                        label=f"gauge {g} (x = {1e3 * x:g} mm)"
-                        + ("" if len(runs) == 1 else f", {label}"))
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("water level [mm]")
-        ax.grid(alpha=0.3)
-        ax.legend(**legend)
+    for ax, series in zip(axes[0], refs.values()):
+        _draw_component(ax, series, runs, labels, styles, legend)
+    if gauges:  # like the paper's Fig 8
+        _draw_gauges(axes[0][-1], gauges, runs, labels, styles, legend)
     fig.suptitle(first.attrs.get("title", ""), fontsize=9)
     fig.tight_layout()
     out = Path(out)

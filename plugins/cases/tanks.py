@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from hydrosph.particles import Body, CaseGeometry, ProbeRef
 from hydrosph.pluginmanager import hookimpl
+from hydrosph.references import ReferenceCurve, Targets
 
 
 def block(x0: float, x1: float, y0: float, y1: float, dx: float) -> np.ndarray:
@@ -116,6 +117,20 @@ class DamBreak:
                             hydrostatic={"water": p.water_height})
 
 
+def _gate_tip_curves(comp: str) -> tuple[ReferenceCurve, ...]:
+    """The gate's references for one component: the experiment's two digitisations (targets)
+    and every (method, digitisation) of the numerical comparators (reference/SOURCES.md)."""
+    experiment = tuple(
+        ReferenceCurve(label=f"experiment (Antoci 2007), digitisation {d}", probe="gate_tip",
+                       component=comp, file=f"antoci2007_gate_tip_{comp}_experiment.csv",
+                       value_column=f"{comp}_m", where={"digitisation": d}, target=True)
+        for d in ("A", "B"))
+    return experiment + (
+        ReferenceCurve(label="{method} ({digitisation})", probe="gate_tip", component=comp,
+                       file="antoci_gate_tip_numerical_comparators.csv", value_column="disp_m",
+                       where={"component": comp}, expand=("method", "digitisation")),)
+
+
 class ElasticGateParams(_TankBase):
     type: Literal["elastic_gate"] = "elastic_gate"
     solid: str = Field("rubber", description="material of the gate")
@@ -155,6 +170,9 @@ class ElasticGate:
 
     type = "elastic_gate"
     Params = ElasticGateParams
+    #: ``hydrosph compare``: the tip against the experiment and other methods (paper's Fig 7)
+    reference_curves = _gate_tip_curves("dx") + _gate_tip_curves("dy")
+    reference_targets = Targets(peak=0.10, t_peak=0.02)
 
     @staticmethod
     def build(p: ElasticGateParams, dx: float) -> CaseGeometry:
@@ -208,13 +226,25 @@ class ElasticPlate:
 
     Tank [0, 0.584] x [0, 0.32]; water [0, 0.146] x [0, 0.292]; plate 0.012 x 0.08 standing on
     the floor, centred at x = 0.292 (its left face at 0.286 m, as in the public script named in
-    shared/reference/SOURCES.md); it continues ``wall_layers`` rows into the floor as its fixed
+    reference/SOURCES.md); it continues ``wall_layers`` rows into the floor as its fixed
     clamp (the floor's wall particles there are left out). Probe ``plate_tip``: the plate particle
     nearest the middle of its top; gauge ``column``: the water level at ``gauge_x``.
     """
 
     type = "elastic_plate"
     Params = ElasticPlateParams
+    #: ``hydrosph compare``: the tip against PFEM (the target), the paper's SPH and every method
+    #: of the other numerical results (paper's Fig 11; reference/SOURCES.md)
+    reference_curves = (
+        ReferenceCurve(label="PFEM (Idelsohn 2008)", probe="plate_tip", component="dx",
+                       file="idelsohn2008_obstacle_tip_dx.csv", value_column="dx_m", target=True),
+        ReferenceCurve(label="SPH (Liu, Shao & Li 2013)", probe="plate_tip", component="dx",
+                       file="liu2013_obstacle_tip_dx.csv", value_column="dx_m"),
+        ReferenceCurve(label="{method}", probe="plate_tip", component="dx",
+                       file="obstacle_tip_dx_other_numerical.csv", value_column="dx_m",
+                       expand=("method",)),
+    )
+    reference_targets = Targets(peak=0.10, onset=0.01)
 
     @staticmethod
     def build(p: ElasticPlateParams, dx: float) -> CaseGeometry:

@@ -1,6 +1,5 @@
 """Coarse water runs: hydrostatic tank, a jet against a wall, and the elastic gate (paper 3.2)."""
 
-import filecmp
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +8,7 @@ import xarray as xr
 
 import hydrosph
 from hydrosph.plugins.cases.tanks import block, tank_walls
-from hydrosph.validation import references, reference_dir
+from hydrosph.validation import references
 
 ROOT = Path(__file__).resolve().parents[2]
 WATER = {"type": "fluid", "density": 1000.0, "compressibility_modulus": 2.0e6, "viscosity": 1e-3}
@@ -102,7 +101,7 @@ def test_coarse_gate_opens_like_the_experiment(gate):
     dx_tip, dy_tip = d.values[:, 0], d.values[:, 1]
     assert dx_tip[-1] > 0.005 and dy_tip[-1] > 0      # opens downstream, the tip rises
     assert np.all(np.diff(dx_tip[t > 0.01]) > 0)       # steadily while the tank empties
-    exp = references("elastic_gate", reference_dir())["dx"][0]  # experiment, digitisation A
+    exp = references("elastic_gate")["dx"][0]  # experiment, digitisation A
     ref = np.interp(t[-1], exp.t, exp.y)
     assert 0.5 < dx_tip[-1] / ref < 2.0                # the right order of magnitude
 
@@ -130,6 +129,21 @@ def test_no_fluid_inside_the_gate(gate):
     assert abs(m["rho_interface"]) < 0.01 and abs(m["rho_fluid"]) < 0.01
 
 
+def test_interface_reads_the_phase_variable_of_new_outputs(gate):
+    """Outputs with a per-particle `phase` give the numbers that older outputs (phases from the
+    stored config's material types) give."""
+    import yaml
+
+    from hydrosph.pluginmanager import default_registry
+    from hydrosph.validation import interface
+
+    reg = default_registry()[1]
+    materials = yaml.safe_load(gate.attrs["config"])["materials"]
+    phase = [reg.materials[materials[m]["type"]].obj.phase for m in gate.material.values]
+    old = gate.drop_vars("phase") if "phase" in gate else gate
+    np.testing.assert_equal(interface(gate.assign(phase=("particle", phase))), interface(old))
+
+
 def test_compare_refuses_a_run_without_probe_records(gate):
     """A run that has just started (its .partial file holds no probe record yet)."""
     from hydrosph.errors import InputError
@@ -137,16 +151,6 @@ def test_compare_refuses_a_run_without_probe_records(gate):
 
     with pytest.raises(InputError, match="too few to compare"):
         compare(gate.isel(probe_time=slice(0, 1)))
-
-
-def test_reference_copy_is_identical_to_shared():
-    shared = ROOT.parent / "shared" / "reference"
-    copy = ROOT / "docs" / "validation" / "reference"
-    if not shared.exists():
-        pytest.skip("no ../shared/reference next to this checkout")
-    names = sorted(p.name for p in shared.iterdir())
-    match, mismatch, errors = filecmp.cmpfiles(shared, copy, names, shallow=False)
-    assert match == names, (mismatch, errors)
 
 
 def _cli(*args):
@@ -158,20 +162,14 @@ def _cli(*args):
 def test_compare_prints_the_table_and_writes_table_and_plot(gate, tmp_path, capsys):
     path = Path(gate.encoding["source"])
     table = tmp_path / "gate.md"
-    args = ["compare", path, "--table", table]
-    try:
-        import matplotlib  # noqa: F401
-        args += ["--plot", tmp_path / "gate.png"]
-    except ImportError:
-        pass
+    args = ["compare", path, "--table", table, "--plot", tmp_path / "gate.png"]
     assert _cli(*args) == 0
     out = capsys.readouterr().out
     assert "experiment (Antoci 2007), digitisation A" in out and "| dy |" in out
     text = table.read_text()
     assert "comparisons. Onset: first time |d| > 1 mm (coarse for sparse references)." in text
     assert "Interface and solid, from the saved frames" in text and f"| {path} | " in text
-    if "--plot" in args:
-        assert (tmp_path / "gate.png").stat().st_size > 10_000
+    assert (tmp_path / "gate.png").stat().st_size > 10_000
     assert _cli(*args) == 2                  # never overwrites without --overwrite
     assert "already exists" in capsys.readouterr().err
 
@@ -184,14 +182,9 @@ def test_compare_overlays_several_runs_with_labels(gate, tmp_path, capsys):
     assert out.count("| dx | experiment (Antoci 2007), digitisation A |") == 2
     assert out.startswith("kgc on: ") and "\nkgc off: " in out
     assert "\n| kgc on | " in out and "\n| kgc off | " in out   # the interface table, one row each
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        pass
-    else:
-        png = tmp_path / "both.png"
-        assert _cli("compare", path, path, "--label", "a", "b", "--plot", png) == 0
-        assert png.stat().st_size > 10_000
+    png = tmp_path / "both.png"
+    assert _cli("compare", path, path, "--label", "a", "b", "--plot", png) == 0
+    assert png.stat().st_size > 10_000
     assert _cli("compare", path, path, "--label", "only one") == 2
     assert "--label: 1 labels for 2 runs" in capsys.readouterr().err
 
@@ -200,13 +193,14 @@ def test_compare_refuses_what_it_cannot_compare(tank, tmp_path, capsys):
     assert _cli("compare", tmp_path / "missing.nc") == 2
     assert "no such file" in capsys.readouterr().err
     assert _cli("compare", Path(tank.encoding["source"])) == 2
-    assert "no reference data for case type 'hydrostatic_tank'" in capsys.readouterr().err
+    assert ("no reference data for case type 'hydrostatic_tank'; case types that declare "
+            "reference data: elastic_gate, elastic_plate") in capsys.readouterr().err
 
 
 def test_metrics_of_a_reference_against_itself_are_exact():
     from hydrosph.validation import metrics
 
-    pfem = references("elastic_plate", reference_dir())["dx"][0]
+    pfem = references("elastic_plate")["dx"][0]
     m = metrics(pfem.t, pfem.y, pfem)
     assert m["peak_error"] == 0 and m["t_peak_error"] == 0 and m["rms"] == 0
     assert 0.045 < m["ref_peak"] < 0.05 and 0.24 < m["ref_t_peak"] < 0.27  # SOURCES.md
