@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import hydrosph
-from conftest import DX, base_config
+from hydrosph.testing import DX, base_config
 from hydrosph.pluginmanager import build_registry, make_plugin_manager
 
 TERMS = {"eos": {}, "continuity": {}, "momentum": {}, "velocity_gradient": {}, "jaumann": {},

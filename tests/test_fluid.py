@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 import hydrosph
-import naive
-from conftest import DX, H_FACTOR, base_config, disordered
 from hydrosph.simulation import Simulation
+from hydrosph.testing import DX, H_FACTOR, base_config, naive, tiny_case
 
 H = H_FACTOR * DX
 MATERIALS = {
@@ -19,7 +18,8 @@ MATERIALS = {
 
 def split(kind_low: str, seed: int, jitter: float = 0.3):
     """A disordered block: lower rows of material ``kind_low``, the rest water."""
-    _, x, v, rho, tau = disordered(seed=seed, jitter=jitter)
+    case = tiny_case(seed=seed, jitter=jitter)
+    x, v, rho, tau = case.x, case.v, case.rho, case.tau
     low = x[:, 1] < 4.5 * DX
     order = np.concatenate([np.flatnonzero(~low), np.flatnonzero(low)])
     x, v, rho, tau, low = x[order], v[order], rho[order], tau[order], low[order]

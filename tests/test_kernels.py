@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hydrosph.plugins.kernels import CubicSpline, WendlandC2
-from naive import cubic
+from hydrosph.testing.naive import cubic
 
 KERNELS = [CubicSpline, WendlandC2]
 

@@ -58,6 +58,18 @@ def test_plugin_term_selectable_from_yaml_and_acts(plugin_env, tmp_path):
     assert res.stdout.strip() == "ok"
 
 
+def test_plugin_own_tests_pass_with_hydrosph_testing(plugin_env, tmp_path):
+    """The plugin's test suite (tests/sample_plugin/tests, hydrosph.testing only) passes where
+    the plugin is installed; run from elsewhere so that the installed copy is imported."""
+    env = dict(plugin_env, PYTHONDONTWRITEBYTECODE="1")  # write nothing into the source tree
+    res = subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider",
+                          str(SAMPLE / "tests")], env=env, capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "4 passed" in res.stdout, res.stdout
+    assert f"rootdir: {SAMPLE}" in res.stdout  # the plugin's own pytest config, not hydrosph's
+
+
 def test_autoload_can_be_disabled(plugin_env):
     env = dict(plugin_env, HYDROSPH_DISABLE_PLUGIN_AUTOLOAD="1")
     out = run(env, "plugins")

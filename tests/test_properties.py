@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-import naive
-from conftest import DX, H_FACTOR, disordered, evaluate
+from hydrosph.testing import DX, H_FACTOR, evaluate, naive, tiny_case
 
 H = H_FACTOR * DX
 
 
 def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
-    bodies, x, v, rho, tau = disordered(seed=7, jitter=0.35)
+    case = tiny_case(seed=7, jitter=0.35)
+    bodies, x = case.bodies, case.x
     A = np.array([[1.3, -0.4], [0.7, 2.1]])  # v = A x + b: grad v = A everywhere
     v_lin = x @ A.T + np.array([0.2, -0.1])
     bodies[0].v = v_lin
@@ -34,7 +34,7 @@ def test_kgc_reproduces_linear_gradient_where_plain_sph_does_not():
 
 
 def test_kgc_falls_back_to_identity_for_isolated_particles():
-    bodies, x, v, rho, tau = disordered(seed=2)
+    bodies = tiny_case(seed=2).bodies
     import hydrosph
 
     lone = hydrosph.Body("lone", "solid", np.array([[5.0, 5.0]]))
@@ -44,7 +44,8 @@ def test_kgc_falls_back_to_identity_for_isolated_particles():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_symmetric_terms_conserve_momentum_without_kgc(seed):
-    bodies, x, v, rho, tau = disordered(seed=seed, two_bodies=True)
+    case = tiny_case(seed=seed, two_bodies=True)
+    bodies, tau = case.bodies, case.tau
     sim = evaluate({"eos": {}, "momentum": {}, "artificial_viscosity": {},
                     "artificial_stress": {}}, bodies, tau=tau)
     m = sim.store.arrays["m"]
@@ -56,7 +57,8 @@ def test_symmetric_terms_conserve_momentum_without_kgc(seed):
 
 
 def test_symmetric_kgc_gradient_conserves_momentum():
-    bodies, x, v, rho, tau = disordered(seed=4, two_bodies=True)
+    case = tiny_case(seed=4, two_bodies=True)
+    bodies, tau = case.bodies, case.tau
     terms = {"kgc": {}, "eos": {}, "momentum": {"gradient": "symmetric"},
              "artificial_viscosity": {"gradient": "symmetric"},
              "artificial_stress": {"gradient": "symmetric"}}
@@ -71,7 +73,8 @@ def test_symmetric_kgc_gradient_conserves_momentum():
 
 
 def test_rigid_rotation_creates_no_deviatoric_stress():
-    bodies, x, v, rho, tau = disordered(seed=3)
+    case = tiny_case(seed=3)
+    bodies, x = case.bodies, case.x
     omega = 40.0
     c = x.mean(axis=0)
     bodies[0].v = omega * np.column_stack([-(x[:, 1] - c[1]), x[:, 0] - c[0]])

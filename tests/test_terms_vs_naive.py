@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-import naive
-from conftest import DX, H_FACTOR, disordered, evaluate
 from hydrosph.plugins.kernels import CubicSpline
+from hydrosph.testing import DX, H_FACTOR, check_term, evaluate, naive, tiny_case
 
 H = H_FACTOR * DX
 C0 = 50.0
@@ -14,14 +13,9 @@ RHO0 = 1000.0
 
 def setup(kgc, tau_on=True, seed=1):
     """kgc: False / True (= "corrected") / "plain" / "corrected" / "symmetric" gradient."""
-    bodies, x, v, rho, tau = disordered(seed=seed)
-    m = rho * DX**2
-    _, r, w, g = naive.pairs(x, H)
-    mode = {True: "corrected", False: "plain"}.get(kgc, kgc)
-    if kgc:
-        L = naive.kgc_matrix(x, m, rho, H)
-        g = {"plain": g, "corrected": naive.corrected(g, L), "symmetric": naive.symmetric(g, L)}[mode]
-    return bodies, x, v, rho, (tau if tau_on else None), m, w, g
+    case = tiny_case(seed=seed)
+    _, r, w, g = case.pairs(kgc)
+    return case.bodies, case.x, case.v, case.rho, (case.tau if tau_on else None), case.m, w, g
 
 
 def terms(*names, kgc=False, **params):
@@ -41,30 +35,29 @@ FORCE_MODES = [False, "plain", "corrected", "symmetric"]
 
 @pytest.mark.parametrize("kgc", [False, True])
 def test_continuity(kgc):
-    bodies, x, v, rho, tau, m, w, g = setup(kgc)
-    sim = evaluate(terms("continuity", kgc=kgc), bodies)
-    ref = naive.continuity(x, v, m, g)
-    np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
+    check_term("continuity", lambda c, p: {"drho": naive.continuity(c.x, c.v, c.m, p.g)},
+               kgc=kgc, case=tiny_case(seed=1), rtol=1e-10)
 
 
 @pytest.mark.parametrize("kgc", FORCE_MODES)
 def test_momentum(kgc):
-    bodies, x, v, rho, tau, m, w, g = setup(kgc)
-    sim = evaluate(terms("eos", "momentum", kgc=kgc), bodies, tau=tau)
-    p = C0**2 * (rho - RHO0)
-    np.testing.assert_allclose(sim.store.arrays["p"], p, rtol=1e-12)
-    ref = naive.momentum(p, tau, rho, m, g)
-    np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
+    case = tiny_case(seed=1)
+    p = C0**2 * (case.rho - RHO0)
+    res = check_term("momentum",
+                     lambda c, pairs: {"a": naive.momentum(p, c.tau, c.rho, c.m, pairs.g)},
+                     with_terms={"eos": {}}, kgc=kgc, case=case, rtol=1e-9,
+                     conserves_momentum=kgc != "corrected")
+    np.testing.assert_allclose(res.simulation.store.by_id("p"), p, rtol=1e-12)
 
 
 @pytest.mark.parametrize("kgc", FORCE_MODES)
 def test_artificial_viscosity(kgc):
-    bodies, x, v, rho, tau, m, w, g = setup(kgc)
-    sim = evaluate(terms("artificial_viscosity", kgc=kgc,
-                         artificial_viscosity={"alpha": 0.7, "beta": 1.3}), bodies)
-    ref = naive.artificial_viscosity(x, v, rho, np.full(len(x), C0), m, H, g, 0.7, 1.3)
-    assert abs(ref).max() > 0
-    np.testing.assert_allclose(sim.store.arrays["a"], ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
+    def reference(c, pairs):
+        return {"a": naive.artificial_viscosity(c.x, c.v, c.rho, np.full(c.n, C0), c.m, c.h,
+                                                pairs.g, 0.7, 1.3)}
+
+    check_term("artificial_viscosity", reference, params={"alpha": 0.7, "beta": 1.3}, kgc=kgc,
+               case=tiny_case(seed=1), rtol=1e-9, conserves_momentum=kgc != "corrected")
 
 
 @pytest.mark.parametrize("kgc", FORCE_MODES)
@@ -99,21 +92,19 @@ def test_kgc_matrix():
 
 
 def test_between_restricts_pairs_to_selected_bodies():
-    bodies, x, v, rho, tau = disordered(seed=5, two_bodies=True)
-    m = rho * DX**2
-    _, r, w, g = naive.pairs(x, H)
-    na = bodies[0].n
-    sim = evaluate({"continuity": {"between": [["a", "soft"]], "interface_correction": False}},
-                   bodies)  # body a - material soft
-    mask = np.zeros((len(x), len(x)))
+    case = tiny_case(seed=5, two_bodies=True)
+    na = case.bodies[0].n
+    mask = np.zeros((case.n, case.n))
     mask[:na, na:] = mask[na:, :na] = 1
-    ref = naive.continuity(x, v, m, g * mask[..., None])
-    np.testing.assert_allclose(sim.store.arrays["drho"], ref, rtol=1e-10, atol=1e-10 * abs(ref).max())
-    assert (sim.store.arrays["drho"][:na] != 0).any()
+    res = check_term(  # body a - material soft
+        "continuity", lambda c, p: {"drho": naive.continuity(c.x, c.v, c.m, p.g * mask[..., None])},
+        params={"between": [["a", "soft"]], "interface_correction": False}, case=case, rtol=1e-10)
+    assert (res.simulation.store.by_id("drho")[:na] != 0).any()
 
 
 def _two_materials(rho_b):
-    bodies, x, v, rho, tau = disordered(seed=6, two_bodies=True)
+    case = tiny_case(seed=6, two_bodies=True)
+    bodies, x, v, rho = case.bodies, case.x, case.v, case.rho
     nb = bodies[1].n
     rho = rho.copy()
     rho[-nb:] = rho_b * (1 + 0.02 * np.sin(np.arange(nb)))
@@ -145,7 +136,8 @@ def test_eq31_reduces_to_eq11_for_equal_densities():
 
 
 def test_gravity_adds_g():
-    bodies, x, v, rho, tau = disordered(seed=8)
+    case = tiny_case(seed=8)
+    bodies, x = case.bodies, case.x
     sim = evaluate({"gravity": {"gx": 0.5, "gy": -9.81}}, bodies)
     np.testing.assert_array_equal(sim.store.arrays["a"], np.tile([0.5, -9.81], (len(x), 1)))
 

@@ -5,9 +5,8 @@ import numpy as np
 import pytest
 
 import hydrosph
-import naive
-from conftest import DX, H_FACTOR, base_config
 from hydrosph.simulation import Simulation
+from hydrosph.testing import DX, H_FACTOR, base_config, naive
 
 H = H_FACTOR * DX
 TERMS = {"eos": {}, "continuity": {}, "total_lagrangian": {"hourglass": 0.0}}

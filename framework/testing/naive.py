@@ -1,6 +1,16 @@
-"""Naive O(N^2) NumPy references for every term, written straight from the paper's equations.
+"""Naive O(N^2) NumPy references of every built-in term: test oracles.
 
-Deliberately independent of the engine: all-pairs broadcasting, no neighbour list, no numba.
+Written straight from the equations of Liu, Shao & Li (2013) (and, for the terms beyond the
+paper, from the references their docstrings name), deliberately independent of the engine:
+all-pairs broadcasting over (n, n) arrays, no neighbour list, no numba, no code shared with
+``hydrosph.plugins``. Nothing in a run uses them; they exist so that a term's jitted pass can be
+compared with an independent implementation (:func:`hydrosph.testing.check_term`).
+
+Conventions: arrays are in particle-id order; ``x``, ``v`` are (n, 2); symmetric tensors are
+(n, 3) as (xx, xy, yy); ``xij[i, j] = x_i - x_j``; ``g[i, j] = grad_i W_ij`` (n, n, 2) with the
+self pair zeroed, from :func:`pairs` (optionally corrected with :func:`corrected` or
+:func:`symmetric`); ``m``, ``rho`` are masses and densities (n,). Only the cubic spline kernel is
+implemented.
 """
 
 import math
@@ -11,6 +21,20 @@ CS = 10.0 / (7.0 * math.pi)
 
 
 def cubic(r, h):
+    """Cubic spline kernel in 2D (Monaghan), sigma = 10 / (7 pi h^2).
+
+    Parameters
+    ----------
+    r : float or ndarray
+        Distances.
+    h : float
+        Smoothing length (support 2h).
+
+    Returns
+    -------
+    w, dw : ndarray
+        W(r, h) and dW/dr.
+    """
     q = r / h
     s = CS / h**2
     w = np.where(q < 1, s * (1 - 1.5 * q**2 + 0.75 * q**3),
@@ -58,11 +82,40 @@ def symmetric(g, L):
 
 
 def continuity(x, v, m, g):
+    """Density rate, Eq 11: drho_i/dt = sum_j m_j v_ij . grad_i W_ij.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, 2)
+        Positions (unused; kept for a uniform signature).
+    v : ndarray, shape (n, 2)
+    m : ndarray, shape (n,)
+    g : ndarray, shape (n, n, 2)
+        Kernel gradient (plain or corrected).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
     vij = v[:, None, :] - v[None, :, :]
     return np.einsum("j,ijk,ijk->i", m, vij, g)  # Eq 11
 
 
 def momentum(p, tau, rho, m, g):
+    """Acceleration from pressure and deviatoric stress, Eq 12 with sigma = -p I + tau (Eq 3).
+
+    Parameters
+    ----------
+    p : ndarray, shape (n,)
+    tau : ndarray, shape (n, 3)
+    rho, m : ndarray, shape (n,)
+    g : ndarray, shape (n, n, 2)
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        sum_j m_j (sigma_i / rho_i^2 + sigma_j / rho_j^2) . grad_i W_ij.
+    """
     n = len(p)
     sig = np.zeros((n, 2, 2))
     sig[:, 0, 0] = tau[:, 0] - p
@@ -74,6 +127,23 @@ def momentum(p, tau, rho, m, g):
 
 
 def artificial_viscosity(x, v, rho, c0, m, h, g, alpha, beta, eta=0.1):
+    """Monaghan artificial viscosity, Eq 17-18.
+
+    Parameters
+    ----------
+    x, v : ndarray, shape (n, 2)
+    rho, c0, m : ndarray, shape (n,)
+    h : float
+    g : ndarray, shape (n, n, 2)
+    alpha, beta : float
+    eta : float
+        phi_ij = h v_ij . x_ij / (r_ij^2 + (eta h)^2).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        -sum_j m_j Pi_ij grad_i W_ij, Pi_ij nonzero on approaching pairs only.
+    """
     xij = x[:, None, :] - x[None, :, :]
     vij = v[:, None, :] - v[None, :, :]
     vr = (vij * xij).sum(-1)
@@ -99,6 +169,24 @@ def artificial_stress_tensor(p, tau, rho, e):
 
 
 def artificial_stress(R, m, w, g, wdx, q):
+    """Artificial-stress acceleration, Eq 19.
+
+    Parameters
+    ----------
+    R : ndarray, shape (n, 3)
+        Artificial stress tensors (from :func:`artificial_stress_tensor`).
+    m : ndarray, shape (n,)
+    w : ndarray, shape (n, n)
+    g : ndarray, shape (n, n, 2)
+    wdx : float
+        W(dx, h), the kernel at the initial spacing.
+    q : float
+        Exponent of f_ij = (W_ij / W(dx))^q.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
     f = (w / wdx) ** q
     Rs = R[:, None, :] + R[None, :, :]
     ax = np.einsum("j,ij,ij->i", m, f, Rs[..., 0] * g[..., 0] + Rs[..., 1] * g[..., 1])
@@ -107,6 +195,19 @@ def artificial_stress(R, m, w, g, wdx, q):
 
 
 def velocity_gradient(v, m, rho, g):
+    """Velocity gradient sum_j V_j (v_j - v_i) (x) grad_i W_ij.
+
+    Parameters
+    ----------
+    v : ndarray, shape (n, 2)
+    m, rho : ndarray, shape (n,)
+    g : ndarray, shape (n, n, 2)
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        dv_x/dx, dv_x/dy, dv_y/dx, dv_y/dy.
+    """
     V = m / rho
     vji = v[None, :, :] - v[:, None, :]
     G = np.einsum("j,ijk,ijl->ikl", V, vji, g)
@@ -114,6 +215,20 @@ def velocity_gradient(v, m, rho, g):
 
 
 def jaumann(grad_v, tau, G):
+    """Jaumann stress rate, Eq 5: 2 G (D - tr(D)/3 I) + tau W^T + W tau.
+
+    Parameters
+    ----------
+    grad_v : ndarray, shape (n, 4)
+        From :func:`velocity_gradient`.
+    tau : ndarray, shape (n, 3)
+    G : ndarray, shape (n,)
+        Shear moduli.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+    """
     out = np.zeros_like(tau)
     for i in range(len(tau)):
         gv = grad_v[i].reshape(2, 2)
@@ -147,6 +262,19 @@ def repulsion(x, c0, m, h, dd, strength=0.01, between=None):
 
 
 def xsph(v, m, rho, w, eps):
+    """XSPH drift velocity eps sum_j m_j / rho_ij W_ij (v_j - v_i), rho_ij the mean density.
+
+    Parameters
+    ----------
+    v : ndarray, shape (n, 2)
+    m, rho : ndarray, shape (n,)
+    w : ndarray, shape (n, n)
+    eps : float
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
     rij = 0.5 * (rho[:, None] + rho[None, :])
     vji = v[None, :, :] - v[:, None, :]
     return eps * np.einsum("j,ij,ij,ijk->ik", m, 1.0 / rij, w, vji)

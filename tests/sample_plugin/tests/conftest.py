@@ -1,0 +1,1 @@
+pytest_plugins = ["hydrosph.testing.fixtures"]  # tiny_case, registry
