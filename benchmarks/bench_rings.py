@@ -77,15 +77,14 @@ def handfused(sim, reps: int = 50) -> dict:
     sys.path.insert(0, str(HERE))
     import handfused as hf
 
-    compiled, flat, masks = next(p for p in sim.passes if p[0].pass_.stage == "interaction")
+    compiled = next(p for p in sim.passes if p.stage == "interaction")
     f = sim.store.f
     A = sim.store.arrays
     sim.evaluate()
-    r2max = (sim.kernel.support * sim.h) ** 2
 
     def generated():
         A["a"].fill(0.0), A["drho"].fill(0.0)
-        compiled.func(sim.nl.start, sim.nl.nbr, sim.h, r2max, f, flat, *masks)
+        compiled(f, sim.nl, sim.h, sim.r2max)
 
     def fused():
         A["a"].fill(0.0), A["drho"].fill(0.0)

@@ -26,8 +26,9 @@ def build_geometry(config, registry, bodies: list[Body] | None, dx: float) -> Ca
         geo = CaseGeometry(bodies=[b.validated() for b in bodies])
     else:
         if config.case is None:
-            raise ConfigError("case: required (e.g. `case: {type: rubber_rings}`) unless "
-                              "bodies are given from Python: hydrosph.run(config, bodies=[...])")
+            raise ConfigError(f"case: required (`case: {{type: ...}}` with one of "
+                              f"{', '.join(sorted(registry.cases))}) unless bodies are given "
+                              f"from Python: hydrosph.run(config, bodies=[...])")
         geo = registry.cases[config.case.type].obj.build(config.case, dx)
         geo.bodies = [b.validated() for b in geo.bodies]
     names = [b.name for b in geo.bodies]

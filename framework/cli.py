@@ -130,6 +130,14 @@ def cmd_run(args) -> int:
 
 def cmd_plugins(args) -> int:
     pm, reg = _registry()
+    if args.fields:
+        cat = reg.fields
+        print("fields (name, output variable, units, components, role, declared by):")
+        for name, spec in cat.specs.items():
+            comps = ",".join(spec.components) or "scalar"
+            print(f"  {name:14s} {spec.variable:24s} {spec.units:13s} {comps:12s} "
+                  f"{spec.role:12s} {cat.owners.get(name, '?')}: {spec.long_name}")
+        return EXIT_OK
     sections = (("terms", reg.terms), ("materials", reg.materials), ("cases", reg.cases),
                 ("kernels", reg.kernels), ("integrators", reg.integrators))
     for title, table in sections:
@@ -190,8 +198,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--table", metavar="MD", help="write the table (markdown) to this file")
     c.add_argument("--overwrite", action="store_true", help="replace existing --plot/--table files")
     c.set_defaults(func=cmd_compare)
-    sub.add_parser("plugins", help="list terms, materials, cases, kernels, integrators").set_defaults(
-        func=cmd_plugins)
+    pg = sub.add_parser("plugins", help="list terms, materials, cases, kernels, integrators")
+    pg.add_argument("--fields", action="store_true",
+                    help="list the field catalogue instead (what output.fields can name)")
+    pg.set_defaults(func=cmd_plugins)
     sub.add_parser("schema", help="print the config JSON schema").set_defaults(func=cmd_schema)
     return p
 

@@ -70,8 +70,8 @@ class OutputConfig(Strict):
     fields: list[str] = Field(
         default_factory=list, description="fields written to every frame besides position, "
         "velocity, density, pressure and deviatoric_stress: any floating-point field of the "
-        "catalogue (`hydrosph plugins --fields`), e.g. [R, grad_v] - a plugin's own fields "
-        "too; each is written with its units, under its output name")
+        "catalogue (listed by `hydrosph plugins --fields`), a plugin's own fields too, e.g. "
+        "R and grad_v; each is written with its units under its output name")
 
 
 class NeighbourConfig(Strict):

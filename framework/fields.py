@@ -107,6 +107,8 @@ class FieldCatalogue:
     """Name -> :class:`FieldSpec`; adding a different spec under an existing name is an error."""
 
     specs: dict[str, FieldSpec] = field(default_factory=dict)
+    #: who declared each field ("hydrosph", "term 'kgc'", "material 'elastic_solid'")
+    owners: dict[str, str] = field(default_factory=dict)
 
     def add(self, spec: FieldSpec, owner: str = "hydrosph") -> None:
         from .errors import PluginError
@@ -121,6 +123,7 @@ class FieldCatalogue:
                 f"({old.long_name!r} [{old.units}]); use another name or the same FieldSpec"
             )
         self.specs[spec.name] = spec
+        self.owners.setdefault(spec.name, owner)
 
     def __contains__(self, name: str) -> bool:
         return name in self.specs

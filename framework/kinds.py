@@ -62,10 +62,17 @@ class Material:
 class Case:
     """A geometry generator: ``build(params, dx) -> hydrosph.CaseGeometry``.
 
-    ``Params`` as for materials (``type: Literal["<type>"]``, the YAML ``case.type``)."""
+    ``Params`` as for materials (``type: Literal["<type>"]``, the YAML ``case.type``).
+    Optionally the data ``hydrosph compare`` checks a run against (:mod:`hydrosph.references`):
+    ``reference_curves`` (:class:`~hydrosph.references.ReferenceCurve`), ``reference_targets``
+    (:class:`~hydrosph.references.Targets`) and ``reference_folder`` (default: ``reference/``
+    next to the case's module)."""
 
     type: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    reference_curves: ClassVar[tuple] = ()
+    reference_targets: ClassVar[Any] = None
+    reference_folder: ClassVar[Any] = None
 
     @classmethod
     def build(cls, params, dx: float):

@@ -90,6 +90,13 @@ def _label(plugin) -> str:
     return getattr(plugin, "__name__", None) or type(plugin).__name__
 
 
+def _name(pm: pluggy.PluginManager, plugin) -> str:
+    """The plugin's registered name; for an object registered without one (pluggy names it by
+    its id) the name of its module or class."""
+    name = pm.get_name(plugin) or ""
+    return _label(plugin) if not name or name.isdigit() else name
+
+
 def _load_entry_points(pm: pluggy.PluginManager, blocked: set[str]) -> None:
     """Import each entry point of the ``hydrosph`` group; a failure is one line naming it."""
     for ep in importlib.metadata.entry_points(group="hydrosph"):
@@ -117,7 +124,7 @@ def _check_hooks(pm: pluggy.PluginManager) -> None:
                 close = difflib.get_close_matches(name, known, n=1)
                 hint = f"did you mean '{close[0]}'? " if close else ""
                 raise PluginError(
-                    f"plugin '{pm.get_name(plugin)}' defines '{name}', which is not a hydrosph "
+                    f"plugin '{_name(pm, plugin)}' defines '{name}', which is not a hydrosph "
                     f"hook; {hint}the hooks are: {', '.join(known)}")
     pm.check_pending()
 
@@ -127,7 +134,7 @@ def build_registry(pm: pluggy.PluginManager) -> Registry:
     for hook_name in REGISTER_HOOKS:
         hook = getattr(pm.hook, hook_name)
         for impl in reversed(hook.get_hookimpls()):  # registration order
-            reg.current_plugin = pm.get_name(impl.plugin) or repr(impl.plugin)
+            reg.current_plugin = _name(pm, impl.plugin)
             try:
                 impl.function(registry=reg)
             except PluginError:

@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from pydantic import BaseModel, ConfigDict
 
 import hydrosph
-from conftest import DX, base_config
+from hydrosph.testing import DX, base_config
 from hydrosph.errors import InputError, PluginError
 from hydrosph.particles import CaseGeometry, ProbeRef
 from hydrosph.pluginmanager import build_registry, default_registry, make_plugin_manager
@@ -100,8 +99,7 @@ def test_reference_curve_and_targets_check_what_a_case_declares():
 
 
 # ---------------------------------------------------------------------- a third-party case
-class TinyBlockParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class TinyBlockParams(hydrosph.Params):
     type: Literal["tiny_block"] = "tiny_block"
 
 
@@ -149,9 +147,7 @@ def test_a_third_party_case_brings_its_own_references(tmp_path):
     cfg = hydrosph.load_config(base_config(terms, case={"type": "tiny_block"},
                                            output={"every": 5e-5, "probe_every": 1e-5}),
                                registry=reg)
-    from hydrosph.runner import run_simulation
-
-    ds = run_simulation(cfg, out=tmp_path / "tiny.nc", registry=reg, plugin_manager=pm)
+    ds = hydrosph.run(cfg, out=tmp_path / "tiny.nc", registry=reg, plugin_manager=pm)
     table, rows = compare(ds, registry=reg)
     assert [r["reference"] for r in rows] == ["v t"] and rows[0]["pass"] is True
     assert rows[0]["rms"] < 1e-9 and "| corner | reference |" in table

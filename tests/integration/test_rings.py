@@ -39,7 +39,7 @@ def test_output_contract(coarse):
     for name in ds.data_vars:
         assert "long_name" in ds[name].attrs
     assert ds.time.attrs["units"] == "s" and ds.probe_time.attrs["units"] == "s"
-    assert ds.sizes["particle"] == 4400 or 4300 < ds.sizes["particle"] < 4500
+    assert ds.sizes["particle"] == 4408              # 2 x 2204 lattice points in the annulus
     for key in ("config", "plan", "terms", "dx", "h", "dt", "hydrosph_version"):
         assert key in ds.attrs
     assert "artificial_stress" in ds.attrs["terms"] and "kgc" in ds.attrs["terms"]
@@ -89,16 +89,29 @@ def test_two_identical_runs_are_bit_identical(tmp_path):
     ds1.close(), ds2.close()
 
 
-@pytest.mark.parametrize("term", ["kgc", "eos", "continuity", "momentum", "velocity_gradient",
-                                  "jaumann", "artificial_viscosity", "artificial_stress"])
-def test_every_term_can_be_toggled_off(term, tmp_path):
+#: what switching each rings term off must do: run without it, or be refused naming the field
+#: left without a producer (the plan's check, before anything runs)
+TOGGLES = {
+    "kgc": "runs", "continuity": "runs", "momentum": "runs", "artificial_viscosity": "runs",
+    "artificial_stress": "runs", "jaumann": "runs",
+    "eos": "term 'artificial_stress_tensor' reads field 'p'",
+    "velocity_gradient": "term 'jaumann' reads field 'grad_v'",
+}
+
+
+@pytest.mark.parametrize("term, expected", sorted(TOGGLES.items()))
+def test_every_term_can_be_toggled_off(term, expected, tmp_path):
     over = ["dx=0.004", "time.dt=2e-7", "time.t_end=2e-6", "output.every=1e-6",
             f"terms.{term}.enabled=false"]
-    try:
-        ds = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "t.nc")
-    except hydrosph.PlanError as exc:  # refused with a reason that names the field
-        assert "reads field" in str(exc) and f"terms." in str(exc)
+    cfg = hydrosph.load_config(RINGS, overrides=over)
+    assert sorted(TOGGLES) == sorted(cfg.listed_terms())     # every term of the config listed
+    if expected != "runs":
+        with pytest.raises(hydrosph.PlanError) as e:
+            hydrosph.run(cfg, out=tmp_path / "t.nc")
+        assert expected in str(e.value) and f"disable terms." in str(e.value)
+        assert not (tmp_path / "t.nc").exists()
         return
+    ds = hydrosph.run(cfg, out=tmp_path / "t.nc")
     assert term not in ds.attrs["terms"].split(", ")
     assert np.isfinite(ds.position.values).all()
     ds.close()
