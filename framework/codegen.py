@@ -1,8 +1,9 @@
 """Generates the source of each pass of a plan: one numba-parallel driver per pass.
 
 Why generated source: numba inlines calls to jitted functions that are module globals (they are
-compile-time constants), but not functions passed in tuples or as arguments (shared/
-ENGINE-NOTES.md: ``literal_unroll`` over bodies is 5-6x slower than a hand-fused loop). So for a
+compile-time constants), but not functions passed in tuples or as arguments (measured before the
+engine was written: ``literal_unroll`` over bodies is 5-6x slower than a hand-fused loop;
+docs/performance.md, "Cost of composition"). So for a
 plan we write one small module per pass that imports the terms' bodies as globals and calls them
 in one loop, summing their returned contributions in local variables. The module is written to
 a cache folder under a name that hashes its source and the plugins' sources, so numba's on-disk
@@ -34,6 +35,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from . import jit
 from .scheduler import Pass, Plan
 
 CODEGEN_VERSION = "4"  # 4: body results unpacked into t{k}_{c} (arity checked at compile time)
@@ -124,7 +126,8 @@ def _header(src: _Src, spec: PassSpec) -> dict:
         src(0, "_kw = _K.w")
         src(0, "_kdw = _K.dwdr")
     src(0, "")
-    src(0, "@numba.njit(parallel=True, nogil=True, error_model='numpy', cache=CACHE)")
+    options = ", ".join(f"{k}={v!r}" for k, v in jit.PARALLEL.items() if k != "cache")
+    src(0, f"@numba.njit({options}, cache=CACHE)")
     return imports
 
 

@@ -25,7 +25,8 @@ from .registry import Registry
 hookimpl = pluggy.HookimplMarker("hydrosph")
 
 def builtin_plugins() -> list[str]:
-    """Every module under ``hydrosph.plugins`` that implements a hook, in name order.
+    """Every module under ``hydrosph.plugins``, in name order (those defining a ``hydrosph_*``
+    hook are registered by :func:`make_plugin_manager`).
 
     Built-ins register exactly as a third-party plugin would; a new physics file dropped into
     plugins/ is found without editing the framework.
@@ -133,7 +134,7 @@ def build_registry(pm: pluggy.PluginManager) -> Registry:
     reg = Registry()
     for hook_name in REGISTER_HOOKS:
         hook = getattr(pm.hook, hook_name)
-        for impl in reversed(hook.get_hookimpls()):  # registration order
+        for impl in hook.get_hookimpls():  # registration order: built-ins, then entry points
             reg.current_plugin = _name(pm, impl.plugin)
             try:
                 impl.function(registry=reg)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from . import kinds
 from .errors import PluginError
 from .fields import TENSOR2, FieldCatalogue, core_catalogue
-from .terms import AFTER_STEP, STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
+from .terms import AFTER_STEP, REFRESHED, STAGE_KIND, PairTerm, ParticleTerm, Term, TermParams
 
 
 @dataclass
@@ -100,6 +100,12 @@ class Registry:
                     f"term '{cls.name}' writes '{name}', a {self.fields[name].role} field; a "
                     f"term may write only derived fields (add into accumulators with "
                     f"`accumulates`)")
+        if cls.accumulates and cls.stage in REFRESHED:
+            raise PluginError(
+                f"term '{cls.name}' (stage {cls.stage}) accumulates into "
+                f"{', '.join(cls.accumulates)}; the {' and '.join(REFRESHED)} stages are re-run "
+                f"before each output frame, so their terms may only write derived fields - "
+                f"move it to stage interaction or external")
         for name in cls.accumulates:
             if self.fields[name].role != "accumulator":
                 raise PluginError(

@@ -5,7 +5,7 @@ Built in this order (each step in its own module): the plan from the enabled ter
 selections of each term (:mod:`hydrosph.selection`), the compiled passes
 (:mod:`hydrosph.passes`, which generates them with :mod:`hydrosph.codegen`), probes and gauges
 (:mod:`hydrosph.diagnostics`). The time loop that steps it and writes the output is
-:func:`hydrosph.runner.run`.
+:class:`hydrosph.runner.TimeLoop`, started by :func:`hydrosph.runner.run`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from .particles import Body
 from .passes import compile_plan
 from .scheduler import build_plan
 from .selection import Selection
-from .terms import PlanContext
+from .terms import REFRESHED, PlanContext
 
 
 class Simulation:
@@ -160,7 +160,7 @@ class Simulation:
         """
         x = self.store.arrays["x"]
         for cp in self.passes:
-            if cp.stage in ("state", "boundary"):
+            if cp.stage in REFRESHED:
                 if cp.kind == "pair" and self.nl.needs_rebuild(x):
                     self.nl.build(x)
                 cp(self.store.f, self.nl, self.h, self.r2max)

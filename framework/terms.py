@@ -50,6 +50,9 @@ STAGES: tuple[tuple[str, str], ...] = (
 )
 #: Stages run once per time step on the integrated state, outside the evaluation of the rates.
 AFTER_STEP = ("constraint",)
+#: Stages re-run on the stored state before each output frame, so that the derived fields
+#: written (pressure, ...) belong to it: their terms may write derived fields, never accumulate.
+REFRESHED = ("state", "boundary")
 STAGE_KIND = dict(STAGES)
 STAGE_ORDER = {name: k for k, (name, _) in enumerate(STAGES)}
 

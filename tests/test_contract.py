@@ -226,6 +226,20 @@ def test_every_plugin_kind_is_checked_when_it_registers(kind, obj, says):
         assert "`dwdr(r, h)` as a numba.njit function" in str(e.value)
 
 
+def test_a_state_stage_term_may_not_accumulate():
+    """The state and boundary stages are re-run before each frame: an accumulating term there
+    would add its contribution twice."""
+    class Twice(ParticleTerm):
+        name = "twice"
+        stage = "state"
+        accumulates = ("a",)
+        particle = staticmethod(numba.njit(inline="always")(lambda i, f, c: (1.0, 0.0)))
+
+    with pytest.raises(PluginError, match="term 'twice' \\(stage state\\) accumulates into a; "
+                                          "the state and boundary stages are re-run"):
+        registry_with(terms=[Twice])
+
+
 def test_a_misspelt_hook_names_the_close_match():
     class Misspelt:
         @hydrosph.hookimpl
