@@ -33,6 +33,36 @@ def check_output_path(path: Path, overwrite: bool) -> None:
         raise InputError(f"output folder {path.parent} does not exist; create it first")
 
 
+def open_run(path: str | Path, load: bool = False):
+    """Open a run's output as an ``xarray.Dataset``: a finished ``OUT``, or the ``OUT.partial`` of
+    a run that is going on, was interrupted or failed - trimmed to the frames and probe samples
+    that were completely written (variables ``frames_written`` and ``probe_samples_written``),
+    so a frame being written when the file was read never shows.
+
+    Raises :class:`~hydrosph.errors.InputError` when the file is missing or not a hydrosph
+    output (no ``config`` attribute)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists() and Path(str(path) + ".partial").exists():
+        path = Path(str(path) + ".partial")
+    if not path.is_file():
+        raise InputError(f"{path}: no such file (a netCDF output of `hydrosph run`)")
+    try:
+        ds = (xr.load_dataset if load else xr.open_dataset)(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable netCDF file ({exc})") from None
+    if "config" not in ds.attrs:
+        ds.close()
+        raise InputError(f"{path}: not a hydrosph output (it has no `config` attribute); "
+                         f"give a file written by `hydrosph run`")
+    trim = {}
+    for dim, marker in (("time", "frames_written"), ("probe_time", "probe_samples_written")):
+        if marker in ds and dim in ds.dims:
+            trim[dim] = slice(0, int(ds[marker].values))
+    return ds.isel(trim) if trim else ds
+
+
 def frame_fields(sim) -> list[str]:
     """The fields written to every frame: the defaults, then ``output.fields``."""
     return [*DEFAULT_OUTPUT, *sim.config.output.fields]
