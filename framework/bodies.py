@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ConfigError, InputError
 from .fields import PHASES
-from .kinds import material_speeds
+from .kinds import material_properties, material_speeds
 from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
 
 
@@ -104,8 +104,9 @@ def build_particles(config, registry, geometry: CaseGeometry, dx: float) -> Part
     rows, speeds, k = [], [], 0
     for g, b in enumerate(bodies):
         mat = config.materials[b.material]
-        cls = registry.materials[mat.type].obj
-        props = cls.properties(mat)
+        entry = registry.materials[mat.type]
+        cls = entry.obj
+        props = material_properties(cls, mat, registry.fields, entry.plugin)
         speeds.append(material_speeds(cls, mat))
         sl = slice(k, k + b.n)
         rows.append(BodyRows(b.name, b.material, cls.phase, sl, props, b.x,

@@ -215,7 +215,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except RunError as exc:
-        print(f"run failed: {exc}", file=sys.stderr)
+        text = str(exc)
+        print(f"run failed {text}" if text.startswith("at t = ") else f"run failed: {text}",
+              file=sys.stderr)
         return EXIT_RUN_FAILED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -18,25 +18,33 @@ from pydantic import BaseModel, Field, ValidationError, create_model, model_vali
 
 from .errors import ConfigError
 from .fields import DEFAULT_OUTPUT
-from .params import BOOL_FOR_NUMBER, Params
+from .params import FIELD_ERROR, Params, field_error
 from .registry import Registry
 
 
 class _Loader(yaml.SafeLoader):
-    """YAML 1.2 booleans: only true/false (YAML 1.1 also reads on/off/yes/no as booleans, which
-    would turn the key ``on:`` of a term into True)."""
+    """YAML 1.2 booleans and floats: only true/false are booleans (YAML 1.1 also reads
+    on/off/yes/no as booleans, which would turn the key ``on:`` of a term into True), and
+    ``1e-6`` is a number (YAML 1.1, PyYAML's default, wants ``1.0e-6`` and reads ``1e-6`` as a
+    string, which a strict number field refuses)."""
 
 
 _Loader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    k: [(tag, rx) for tag, rx in v if tag not in ("tag:yaml.org,2002:bool",
+                                                   "tag:yaml.org,2002:float")]
     for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
     list("tTfF"))
+_Loader.add_implicit_resolver(  # the YAML 1.2 core schema's float
+    "tag:yaml.org,2002:float", re.compile(
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    list("-+0123456789."))
 
 
 def yaml_load(text: str):
-    """Parse YAML text the way hydrosph configs are read (YAML 1.2 booleans)."""
+    """Parse YAML text the way hydrosph configs are read (YAML 1.2 booleans and floats)."""
     return yaml.load(text, Loader=_Loader)
 
 
@@ -98,13 +106,14 @@ def _check_output_fields(names: list[str], registry: Registry) -> None:
         if name not in cat:
             floats = sorted(n for n in cat.names() if cat[n].dtype.startswith("float")
                             and n not in DEFAULT_OUTPUT)
-            raise ValueError(f"output.fields: unknown field {name!r}; fields: {', '.join(floats)}")
+            raise field_error("output.fields", f"unknown field {name!r}; fields: "
+                                               f"{', '.join(floats)}")
         if not cat[name].dtype.startswith("float"):
-            raise ValueError(f"output.fields: {name!r} is an integer label field; the body, "
-                             f"material and phase of every particle are written anyway")
+            raise field_error("output.fields", f"{name!r} is an integer label field; the body, "
+                              f"material and phase of every particle are written anyway")
         if name in DEFAULT_OUTPUT or names.count(name) > 1:
-            raise ValueError(f"output.fields: {name!r} is written already (listed twice, or "
-                             f"one of the default fields {', '.join(DEFAULT_OUTPUT)})")
+            raise field_error("output.fields", f"{name!r} is written already (listed twice, or "
+                              f"one of the default fields {', '.join(DEFAULT_OUTPUT)})")
 
 
 def _union(models: list[type[BaseModel]]):
@@ -148,10 +157,11 @@ class RunConfigBase(Strict):
                 ("kernel.type", "kernel", self.kernel.type, reg.kernels),
                 ("time.integrator", "integrator", self.time.integrator, reg.integrators)):
             if name not in table:
-                raise ValueError(f"{where}: unknown {kind} {name!r}; available: "
-                                 f"{', '.join(sorted(table))}")
+                raise field_error(where, f"unknown {kind} {name!r}; available: "
+                                         f"{', '.join(sorted(table))}")
         if self.time.dt is not None and self.time.dt > self.time.t_end:
-            raise ValueError("time.dt is larger than time.t_end")
+            raise field_error("time.dt", f"{self.time.dt:g} s is larger than time.t_end "
+                                         f"({self.time.t_end:g} s)")
         _check_output_fields(self.output.fields, reg)
         return self
 
@@ -302,8 +312,8 @@ def format_validation_error(exc: ValidationError, model, source: str, raw=None) 
     lines = [f"invalid configuration ({source}):"]
     for err in exc.errors():
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-        if err["type"] == BOOL_FOR_NUMBER:  # raised by a model validator: the field is in ctx
-            loc += (err["ctx"]["field"],)
+        if err["type"] == FIELD_ERROR:  # raised by a model validator: the field is in ctx
+            loc += tuple(err["ctx"]["field"].split("."))
             err = dict(err, input=None)
         where = ".".join(str(p) for p in _shown(loc, raw)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")

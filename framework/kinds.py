@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import inspect
 import math
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal, get_args, get_origin
 
 from .errors import PluginError
 from .fields import PHASES
@@ -111,19 +111,38 @@ def _check_params(kind: str, cls, plugin: str) -> None:
     if not (isinstance(model, type) and issubclass(model, Params)):
         raise _fail(kind, cls, plugin, "needs `Params`, a subclass of hydrosph.params.Params")
     tag = model.model_fields.get("type")
-    if tag is None or tag.default != cls.type:
+    if tag is None or tag.default != cls.type or get_origin(tag.annotation) is not Literal \
+            or get_args(tag.annotation) != (cls.type,):
         raise _fail(kind, cls, plugin, f"needs a Params field `type: Literal[{cls.type!r}] = "
                     f"{cls.type!r}` (the YAML tag)")
 
 
+#: the base classes' placeholders: a subclass must replace them
+_PLACEHOLDERS = {}
+
+
+def _placeholder(fn) -> bool:
+    return getattr(fn, "__func__", fn) in _PLACEHOLDERS.values()
+
+
 def _check_callable(kind: str, cls, plugin: str, name: str, nargs: int) -> None:
     fn = getattr(cls, name, None)
-    if not callable(fn):
-        raise _fail(kind, cls, plugin, f"needs a callable `{name}`")
+    if not callable(fn) or _placeholder(fn):
+        raise _fail(kind, cls, plugin, f"needs `{name}` (the base class only declares it)"
+                    if callable(fn) else f"needs a callable `{name}`")
     try:
         inspect.signature(fn).bind(*range(nargs))
     except TypeError:
         raise _fail(kind, cls, plugin, f"`{name}` must accept {nargs} argument(s)") from None
+
+
+def check_signature(fn, nargs: int) -> bool:
+    """Whether a (jitted) function accepts ``nargs`` positional arguments."""
+    try:
+        inspect.signature(getattr(fn, "py_func", fn)).bind(*range(nargs))
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def check_kernel(cls, plugin: str) -> None:
@@ -133,8 +152,11 @@ def check_kernel(cls, plugin: str) -> None:
         raise _fail("kernel", cls, plugin, f"needs a positive `support` in units of h (got "
                     f"{support!r})")
     for name in ("w", "dwdr"):
-        if not hasattr(getattr(cls, name, None), "py_func"):
+        fn = getattr(cls, name, None)
+        if not hasattr(fn, "py_func"):
             raise _fail("kernel", cls, plugin, f"needs `{name}(r, h)` as a numba.njit function")
+        if not check_signature(fn, 2):
+            raise _fail("kernel", cls, plugin, f"`{name}` must take (r, h)")
 
 
 def check_material(cls, plugin: str) -> None:
@@ -146,6 +168,25 @@ def check_material(cls, plugin: str) -> None:
     for name in ("properties", "sound_speed", "signal_speed"):
         if name == "properties" or hasattr(cls, name):  # the speeds are optional
             _check_callable("material", cls, plugin, name, 1)
+
+
+def material_properties(cls, params, catalogue, plugin: str = "?") -> dict[str, float]:
+    """``cls.properties(params)``, checked: numbers, ``rho0`` and ``c0`` included, every key a
+    field of the catalogue (a defect is a PluginError naming the material)."""
+    props = cls.properties(params)
+    if not isinstance(props, dict):
+        raise _fail("material", cls, plugin, f"properties() must return a dict of field name -> "
+                    f"number, not {type(props).__name__}")
+    missing = [k for k in ("rho0", "c0") if k not in props]
+    unknown = [k for k in props if k not in catalogue]
+    bad = [k for k, v in props.items() if isinstance(v, bool) or not isinstance(v, (int, float))
+           or not math.isfinite(v)]
+    for problem, names in (("lacks", missing), ("returns unknown field(s)", unknown),
+                           ("returns non-numbers or non-finite values for", bad)):
+        if names:
+            raise _fail("material", cls, plugin, f"properties() {problem} {', '.join(names)} "
+                        f"(it must give rho0 [kg m-3], c0 [m s-1] and only declared fields)")
+    return props
 
 
 def material_speeds(cls, params) -> tuple[float, float]:
@@ -161,6 +202,10 @@ def check_case(cls, plugin: str) -> None:
     _check_type("case", cls, plugin)
     _check_params("case", cls, plugin)
     _check_callable("case", cls, plugin, "build", 2)
+
+
+_PLACEHOLDERS.update(material=Material.properties.__func__, case=Case.build.__func__,
+                     integrator=Integrator.step)
 
 
 def check_integrator(cls, plugin: str) -> None:

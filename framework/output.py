@@ -133,13 +133,15 @@ class OutputWriter:
         v = self._var("phase", str, ("particle",), None, "phase of the particle's material: "
                       + ", ".join(PHASES))
         v[:] = np.array([PHASES[k] for k in sim.store.by_id("phase")], dtype=object)
-        mass = self._var("mass", "f8", ("particle",), sim.registry.fields["m"].units,
-                         "particle mass")
+        cat = sim.registry.fields
+        mass = self._var("mass", "f8", ("particle",), cat["m"].units, "particle mass")
         mass[:] = sim.store.by_id("m")
+        rho0 = self._var("rho0", "f8", ("particle",), cat["rho0"].units, cat["rho0"].long_name)
+        rho0[:] = sim.store.by_id("rho0")
         fixed = self._var("fixed", "i1", ("particle",), "1", "1 for clamped particles")
         fixed[:] = sim.store.by_id("fixed")
         # CF: body and material are auxiliary coordinates of every per-particle variable
-        mass.coordinates = fixed.coordinates = "body material"
+        mass.coordinates = fixed.coordinates = rho0.coordinates = "body material"
 
     def _probes_and_gauges(self) -> None:
         diag = self.diagnostics = self.sim.diagnostics

@@ -2,7 +2,7 @@
 
 :class:`Params` is a frozen pydantic model that rejects unknown keys, non-finite numbers,
 booleans where a number is expected (YAML ``delta: true`` is not 1.0) and anything but
-true/false where a boolean is expected (``enabled: 1`` is not true), so every plugin's
+true/false where a boolean is expected (``enabled: 1`` is not true), and quoted strings for numbers, so every plugin's
 parameters are validated as strictly as the framework's own, without a hand-written walk over
 the config.
 """
@@ -17,8 +17,9 @@ from pydantic import BaseModel, ConfigDict, model_validator
 from pydantic_core import PydanticCustomError
 
 _NUMBERS = (int, float)
-#: error type of a boolean given for a number or the reverse (its context names the field)
-BOOL_FOR_NUMBER = "bool_for_number"
+#: error type of hydrosph's own checks, whose context names the field (``ctx["field"]``, a
+#: dotted path below the model that raised it): config.py puts it into the error's location
+FIELD_ERROR = "hydrosph_field"
 
 
 def _numeric(annotation: Any) -> bool:
@@ -49,6 +50,18 @@ def _numeric_items(annotation: Any) -> bool:
     return False
 
 
+def _stringy(annotation: Any) -> bool:
+    """True when strings are a valid choice too (``float | str``, a Literal of strings)."""
+    if annotation is str:
+        return True
+    origin = get_origin(annotation)
+    if origin is Literal:
+        return any(isinstance(a, str) for a in get_args(annotation))
+    if origin in (Union, types.UnionType, Annotated):
+        return any(_stringy(a) for a in get_args(annotation))
+    return False
+
+
 def _boolean(annotation: Any) -> bool:
     """``bool`` or ``bool | None``."""
     if annotation is bool:
@@ -66,6 +79,8 @@ def _mistyped(annotation: Any, value: Any) -> str | None:
         return None if isinstance(value, bool) else "true or false"
     if isinstance(value, bool) and _numeric(annotation):
         return "a number (true/false is not a number)"
+    if isinstance(value, str) and _numeric(annotation) and not _stringy(annotation):
+        return "a number, not a quoted string"
     if isinstance(value, (list, tuple)) and any(isinstance(v, bool) for v in value) \
             and _numeric_items(annotation):
         return "numbers (true/false is not a number)"
@@ -92,7 +107,12 @@ class Params(BaseModel):
             value = data.get(field.alias or name, data.get(name))
             problem = _mistyped(field.annotation, value)
             if problem:
-                raise PydanticCustomError(BOOL_FOR_NUMBER, "expected {what}, got {value}",
+                raise PydanticCustomError(FIELD_ERROR, "expected {what}, got {value}",
                                           {"field": name, "value": json.dumps(value),
                                            "what": problem})
         return data
+
+
+def field_error(field: str, message: str) -> PydanticCustomError:
+    """An error of a model validator located at ``field`` (dotted, below the model)."""
+    return PydanticCustomError(FIELD_ERROR, "{message}", {"field": field, "message": message})

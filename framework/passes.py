@@ -139,6 +139,11 @@ def _diagnose(cp: CompiledPass, f, exc: Exception) -> str:
     """Find the body that breaks the driver's compilation; one message naming it."""
     spec = cp.spec
     ftype = numba.typeof(f)
+    if spec.pass_.kind == "pair":
+        for name in ("w", "dwdr"):
+            problem = _check_body(getattr(spec.kernel, name), (types.float64,) * 2, None)
+            if problem is not None:
+                return f"kernel '{spec.kernel.type}': its `{name}(r, h)` function {problem}"
     for k, t in enumerate(spec.pass_.terms):
         const = cp.func.py_func.__globals__[f"_C{k}"](*(cp.consts[k].values() or [0.0]))
         ctype = numba.typeof(const)
@@ -165,11 +170,13 @@ def _diagnose(cp: CompiledPass, f, exc: Exception) -> str:
             f"{_first_lines(exc)}")
 
 
-def _check_body(body, args: tuple, expected: int) -> str | None:
+def _check_body(body, args: tuple, expected: int | None) -> str | None:
     try:
         body.compile(args)
-    except NumbaError as exc:
+    except (NumbaError, TypeError) as exc:
         return f"does not compile: {_first_lines(exc)}"
+    if expected is None:
+        return None
     ret = body.overloads[args].signature.return_type
     if not isinstance(ret, types.BaseTuple):
         return f"returns a {ret}, not a tuple (write `return (value,)` for one value)"

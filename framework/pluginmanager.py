@@ -83,15 +83,32 @@ def _register(pm: pluggy.PluginManager, plugin, name: str | None) -> None:
     try:
         pm.register(plugin, name=name)
     except pluggy.PluginValidationError as exc:  # a known hook with the wrong arguments
-        raise PluginError(f"plugin '{name or _label(plugin)}': {exc}; the hooks and their "
-                          f"arguments are listed in hydrosph.hookspecs") from None
+        raise PluginError(f"plugin '{name or _label(plugin)}': {_wrong_arguments(plugin, exc)}"
+                          ) from None
+
+
+def _wrong_arguments(plugin, exc) -> str:
+    """One line: which hook has which arguments, and what the hook takes."""
+    import inspect
+
+    for hook in (n for n in vars(hookspecs) if n.startswith("hydrosph_")):
+        fn = getattr(plugin, hook, None)
+        if fn is None:
+            continue
+        spec = list(inspect.signature(getattr(hookspecs, hook)).parameters)
+        got = [p for p in inspect.signature(fn).parameters if p != "self"]
+        if set(got) - set(spec):
+            return (f"{hook}({', '.join(got)}) has argument(s) "
+                    f"{', '.join(sorted(set(got) - set(spec)))}; the hook takes "
+                    f"({', '.join(spec)})")
+    return " ".join(str(exc).split())
 
 
 def _label(plugin) -> str:
     return getattr(plugin, "__name__", None) or type(plugin).__name__
 
 
-def _name(pm: pluggy.PluginManager, plugin) -> str:
+def plugin_name(pm: pluggy.PluginManager, plugin) -> str:
     """The plugin's registered name; for an object registered without one (pluggy names it by
     its id) the name of its module or class."""
     name = pm.get_name(plugin) or ""
@@ -125,7 +142,7 @@ def _check_hooks(pm: pluggy.PluginManager) -> None:
                 close = difflib.get_close_matches(name, known, n=1)
                 hint = f"did you mean '{close[0]}'? " if close else ""
                 raise PluginError(
-                    f"plugin '{_name(pm, plugin)}' defines '{name}', which is not a hydrosph "
+                    f"plugin '{plugin_name(pm, plugin)}' defines '{name}', which is not a hydrosph "
                     f"hook; {hint}the hooks are: {', '.join(known)}")
     pm.check_pending()
 
@@ -135,7 +152,7 @@ def build_registry(pm: pluggy.PluginManager) -> Registry:
     for hook_name in REGISTER_HOOKS:
         hook = getattr(pm.hook, hook_name)
         for impl in hook.get_hookimpls():  # registration order: built-ins, then entry points
-            reg.current_plugin = _name(pm, impl.plugin)
+            reg.current_plugin = plugin_name(pm, impl.plugin)
             try:
                 impl.function(registry=reg)
             except PluginError:

@@ -77,9 +77,17 @@ class Registry:
         self._add(self.integrators, "integrator", cls.type, cls)
 
     def check_fields(self) -> None:
-        """After all plugins registered: every declared field exists and has the right role."""
+        """After all plugins registered: every declared field exists and has the right role,
+        and every term named in ``reads_params`` is registered."""
         for entry in self.terms.values():
             for cls in (entry.obj, *entry.obj.companions):
+                for other in cls.reads_params:
+                    if other not in self.terms:
+                        raise PluginError(
+                            f"term '{cls.name}' (plugin '{entry.plugin}') reads_params names "
+                            f"'{other}', which is not a registered term (a typo, or its plugin "
+                            f"is blocked or not installed); registered: "
+                            f"{', '.join(sorted(self.terms))}")
                 self._check_known(cls, entry.plugin)
                 self._check_roles(cls)
                 self._check_constraint(cls)
@@ -160,12 +168,28 @@ def _check_term(cls, plugin: str) -> None:
     if kind == "pair" and cls.finish is not None and not _jitted(cls.finish):
         raise PluginError(f"term '{cls.name}' (plugin '{plugin}'): `finish` must be a "
                           f"numba.njit(inline='always') function")
+    _check_arity(cls, kind, plugin)
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, TermParams)):
         raise PluginError(f"term '{cls.name}': Params must subclass hydrosph.terms.TermParams")
     for other in cls.reads_params:
         if not (isinstance(other, str) and other.isidentifier()):
             raise PluginError(f"term '{cls.name}': reads_params must list term names "
                               f"(got {other!r})")
+
+
+#: the arguments of each body the generated drivers call
+SIGNATURES = {"pair": "i, j, xij, yij, r, w, gx, gy, f, c", "particle": "i, f, c",
+              "finish": "i, sums, f, c"}
+
+
+def _check_arity(cls, kind: str, plugin: str) -> None:
+    bodies = [("pair", cls.pair), ("finish", cls.finish)] if kind == "pair" else \
+        [("particle", cls.particle)]
+    for what, fn in bodies:
+        n = SIGNATURES[what].count(",") + 1
+        if fn is not None and not kinds.check_signature(fn, n):
+            raise PluginError(f"term '{cls.name}' (plugin '{plugin}'): `{what}` must take "
+                              f"{n} arguments ({SIGNATURES[what]})")
 
 
 def _jitted(fn) -> bool:

@@ -16,6 +16,7 @@ from .diagnostics import check_finite, check_speed
 from .errors import RunError
 from .output import OutputWriter, check_output_path
 from .particles import Body
+from .pluginmanager import plugin_name
 from .progress import Progress
 from .simulation import Simulation
 
@@ -93,6 +94,19 @@ def hook_has_impls(pm, name: str) -> bool:
     return pm is not None and bool(getattr(pm.hook, name).get_hookimpls())
 
 
+def call_observers(pm, hook: str, **kwargs) -> None:
+    """Call an observer hook's implementations in pluggy's order (last registered first); one
+    that raises stops the run with a RunError naming its plugin."""
+    if pm is None:
+        return
+    for impl in reversed(getattr(pm.hook, hook).get_hookimpls()):
+        try:
+            impl.function(**{k: kwargs[k] for k in impl.argnames})
+        except Exception as exc:
+            raise RunError(f"observer plugin '{plugin_name(pm, impl.plugin)}' failed in {hook}: "
+                           f"{type(exc).__name__}: {exc}") from exc
+
+
 class TimeLoop:
     """Steps a simulation to ``time.t_end``: frames every ``output.every``, probe samples
     every ``output.probe_every`` (or step), observer hooks, progress; closes the output."""
@@ -111,11 +125,10 @@ class TimeLoop:
     def run(self) -> float:
         """Run to the end; returns the wall time [s]. Raises RunError on a failed run."""
         sim = self.sim
-        if self.pm is not None:
-            self.pm.hook.hydrosph_run_start(simulation=sim)
         status = "failed"
         self.wall0 = _time.perf_counter()
         try:
+            call_observers(self.pm, "hydrosph_run_start", simulation=sim)
             while True:
                 t = sim.t
                 eps = 0.5 * (self.dt if self.dt else sim.stable_dt())
@@ -135,7 +148,7 @@ class TimeLoop:
         except RunError:
             raise
         except Exception as exc:
-            raise RunError(f"run failed at t = {sim.t:.6g} s (step {sim.step_count}): "
+            raise RunError(f"at t = {sim.t:.6g} s (step {sim.step_count}): "
                            f"{type(exc).__name__}: {exc}") from exc
         finally:
             self._close(status)
@@ -152,8 +165,8 @@ class TimeLoop:
         self.writer.write_probes(*self.samples)
         self.samples = ([], [], [])
         self.writer.sync()
-        if self.pm is not None:
-            self.pm.hook.hydrosph_output_written(simulation=sim, path=self.writer.tmp, time=t)
+        call_observers(self.pm, "hydrosph_output_written", simulation=sim, path=self.writer.tmp,
+                       time=t)
         self.next_frame = (round(t / self.every) + 1) * self.every
 
     def _sample(self, t: float) -> None:
@@ -182,7 +195,8 @@ class TimeLoop:
             sim.t = t + dt
         check_speed(sim)
         if self.step_hook:
-            self.pm.hook.hydrosph_step_end(simulation=sim, step=sim.step_count, time=sim.t)
+            call_observers(self.pm, "hydrosph_step_end", simulation=sim, step=sim.step_count,
+                           time=sim.t)
         wall = _time.perf_counter() - self.wall0
         self.bar.update(sim.t, sim.step_count / max(wall, 1e-9), wall=wall)
 
@@ -194,5 +208,5 @@ class TimeLoop:
         self.writer.close(status, wall_time_s=wall, steps=sim.step_count, t_final=sim.t,
                           neighbour_builds=sim.nl.builds)
         sim.wall_time = wall
-        if self.pm is not None:
-            self.pm.hook.hydrosph_run_end(simulation=sim, path=self.writer.final, status=status)
+        call_observers(self.pm, "hydrosph_run_end", simulation=sim, path=self.writer.final,
+                       status=status)

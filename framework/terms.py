@@ -227,3 +227,14 @@ class TermParamsView:
     def __contains__(self, name: str) -> bool:
         self._check(name)
         return name in self._enabled
+
+    def keys(self) -> list[str]:
+        """The declared terms that are enabled."""
+        declared = self._reader.reads_params if self._reader is not None else self._enabled
+        return [n for n in declared if n in self._enabled]
+
+    def __iter__(self):
+        return iter(self.keys())
+
+    def items(self):
+        return [(n, self._enabled[n]) for n in self.keys()]

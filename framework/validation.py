@@ -246,6 +246,23 @@ def _phases(ds, materials: dict, registry=None) -> np.ndarray:
     return np.array([by_material.get(str(m), "") for m in ds.material.values], dtype=object)
 
 
+def _reference_density(ds, materials: dict, registry=None) -> np.ndarray:
+    """rho0 of each particle: the run's ``rho0`` variable where it has one, else from each
+    material's registered type (``Material.properties``), whatever its parameters are called."""
+    if "rho0" in ds.variables:
+        return np.asarray(ds["rho0"].values, dtype=float)
+    reg = _registry(registry)
+    by_material = {}
+    for name, m in materials.items():
+        entry = reg.materials.get((m or {}).get("type", ""))
+        if entry is None:
+            raise InputError(f"materials.{name}: type {(m or {}).get('type')!r} is not "
+                             f"registered, so its reference density is unknown")
+        params = entry.obj.Params.model_validate(m)
+        by_material[name] = float(entry.obj.properties(params)["rho0"])
+    return np.array([by_material[str(m)] for m in ds.material.values])
+
+
 def interface(ds, registry=None) -> dict[str, float]:
     """What the fluid-solid interface and the solid did, from a run's saved frames.
 
@@ -283,7 +300,7 @@ def interface(ds, registry=None) -> dict[str, float]:
     out.update(pair_strain=float(strain[k]), t_pair_strain=float(times[k]))
     if not fluid.any():
         return out
-    rho0 = np.array([float(materials[m]["density"]) for m in ds.material.values])
+    rho0 = _reference_density(ds, materials, registry)
     fr = _fluid_frames(ds, fluid, solid, rho0, dx)
     k = int(np.argmin(fr["gaps"]))
 

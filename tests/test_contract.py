@@ -2,8 +2,11 @@
 or at set-up (``hydrosph plan``), with one message naming the plugin or term and the fix."""
 
 import os
+import re
 import subprocess
 import sys
+
+from typing import Literal
 
 import numba
 import numpy as np
@@ -191,7 +194,7 @@ class BadPhase(hydrosph.Material):
     phase = "gas"
 
     class Params(hydrosph.Params):
-        type: str = "plasma"
+        type: Literal["plasma"] = "plasma"
 
 
 class PlainParams:
@@ -216,6 +219,12 @@ class NeedsArgs(hydrosph.Integrator):
     ("kernels", NoDerivative, "kernel 'no_derivative' from plugin"),
     ("materials", BadPhase, "has phase 'gas'; use one of fluid, solid, wall"),
     ("cases", PlainParams, "needs `Params`, a subclass of hydrosph.params.Params"),
+    ("materials", type("StrTag", (hydrosph.Material,), {
+        "type": "str_tag", "phase": "solid",
+        "Params": type("P", (hydrosph.Params,), {"__annotations__": {"type": str},
+                                                 "type": "str_tag"}),
+        "properties": staticmethod(lambda p: {"rho0": 1.0, "c0": 1.0})}),
+     "needs a Params field `type: Literal['str_tag'] = 'str_tag'`"),
     ("integrators", NeedsArgs, "must be instantiable without arguments"),
 ])
 def test_every_plugin_kind_is_checked_when_it_registers(kind, obj, says):
@@ -238,6 +247,142 @@ def test_a_state_stage_term_may_not_accumulate():
     with pytest.raises(PluginError, match="term 'twice' \\(stage state\\) accumulates into a; "
                                           "the state and boundary stages are re-run"):
         registry_with(terms=[Twice])
+
+
+@numba.njit(inline="always")
+def _nine(i, j, xij, yij, r, w, gx, gy, f):
+    return (gx, gy)
+
+
+@numba.njit(inline="always")
+def _finish3(i, s, f):
+    return (s[0],)
+
+
+@pytest.mark.parametrize("attrs, says", [
+    ({"stage": "interaction", "accumulates": ("a",), "pair": staticmethod(_nine)},
+     "`pair` must take 10 arguments (i, j, xij, yij, r, w, gx, gy, f, c)"),
+    ({"stage": "interaction", "writes": ("p",), "pair": staticmethod(_one),
+      "finish": staticmethod(_finish3)}, "`finish` must take 4 arguments (i, sums, f, c)"),
+    ({"stage": "external", "accumulates": ("a",),
+      "particle": staticmethod(numba.njit(lambda i, f: (0.0, 0.0)))},
+     "`particle` must take 3 arguments (i, f, c)"),
+    ({"stage": "external", "accumulates": ("a",), "reads_params": ("gravty",),
+      "particle": staticmethod(numba.njit(lambda i, f, c: (0.0, 0.0)))},
+     "reads_params names 'gravty', which is not a registered term"),
+])
+def test_a_body_with_the_wrong_arguments_is_refused_at_registration(attrs, says):
+    base = PairTerm if "pair" in attrs else ParticleTerm
+    term = type("Bad", (base,), {"name": "bad", "gradient": "plain", **attrs})
+    with pytest.raises(PluginError) as e:
+        registry_with(terms=[term])
+    assert "term 'bad'" in str(e.value) and says in str(e.value)
+
+
+class Lazy(hydrosph.Material):
+    type = "lazy"
+    phase = "solid"
+
+    class Params(hydrosph.Params):
+        type: Literal["lazy"] = "lazy"
+
+
+class NoBuild(hydrosph.Case):
+    type = "no_build"
+
+    class Params(hydrosph.Params):
+        type: Literal["no_build"] = "no_build"
+
+
+class NoStep(hydrosph.Integrator):
+    type = "no_step"
+
+
+class OneArgKernel:
+    type = "one_arg"
+    support = 2.0
+    w = staticmethod(numba.njit(lambda r: 0.0))
+    dwdr = staticmethod(numba.njit(lambda r, h: 0.0))
+
+
+@pytest.mark.parametrize("kind, obj, says", [
+    ("materials", Lazy, "needs `properties` (the base class only declares it)"),
+    ("cases", NoBuild, "needs `build` (the base class only declares it)"),
+    ("integrators", NoStep, "needs `step` (the base class only declares it)"),
+    ("kernels", OneArgKernel, "`w` must take (r, h)"),
+])
+def test_a_subclass_of_a_base_must_implement_it(kind, obj, says):
+    with pytest.raises(PluginError, match=re.escape(says)):
+        registry_with(**{kind: [obj]})
+
+
+@pytest.mark.parametrize("props, says", [
+    ({"rho0": 1000.0}, "properties() lacks c0"),
+    ({"rho0": 1000.0, "c0": 50.0, "youngs": 1e6}, "returns unknown field(s) youngs"),
+    ({"rho0": 1000.0, "c0": float("nan")}, "non-numbers or non-finite values for c0"),
+])
+def test_material_properties_are_checked_at_set_up(props, says):
+    class Odd(hydrosph.Material):
+        type = "odd"
+        phase = "solid"
+
+        class Params(hydrosph.Params):
+            type: Literal["odd"] = "odd"
+
+        @staticmethod
+        def properties(params):
+            return props
+
+    pm, reg = registry_with(materials=[Odd])
+    cfg = hydrosph.load_config(config({"eos": {}}, materials={"solid": {"type": "odd"}}),
+                               registry=reg)
+    with pytest.raises(PluginError, match=re.escape(says)) as e:
+        hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+    assert "material 'odd'" in str(e.value)
+
+
+def test_a_failing_observer_is_named_and_the_output_is_closed(tmp_path):
+    class Broken:
+        @hydrosph.hookimpl
+        def hydrosph_run_start(self, simulation):
+            raise ValueError("no display")
+
+    pm = make_plugin_manager(extra_plugins=[Broken()], autoload=False)
+    reg = build_registry(pm)
+    cfg = hydrosph.load_config(config({"eos": {}, "momentum": {}}), registry=reg)
+    with pytest.raises(hydrosph.RunError, match="observer plugin 'Broken' failed in "
+                                                "hydrosph_run_start: ValueError: no display"):
+        hydrosph.run(cfg, out=tmp_path / "o.nc", bodies=lattice(), registry=reg,
+                     plugin_manager=pm)
+    import netCDF4
+
+    with netCDF4.Dataset(tmp_path / "o.nc") as ds:   # closed, with a status
+        assert ds.status == "failed"
+
+
+def test_a_hook_with_the_wrong_arguments_is_one_line():
+    class WrongArgs:
+        @hydrosph.hookimpl
+        def hydrosph_register_terms(self, reg):
+            pass
+
+    with pytest.raises(PluginError) as e:
+        make_plugin_manager(extra_plugins=[WrongArgs()], autoload=False)
+    msg = str(e.value)
+    assert "\n" not in msg and "hydrosph_register_terms(reg) has argument(s) reg; the hook " \
+        "takes (registry)" in msg
+
+
+def test_ctx_terms_iterates_over_the_declared_enabled_terms_only():
+    from hydrosph.terms import PlanContext, TermParams as TP
+
+    class Reader(ParticleTerm):
+        name = "reader"
+        reads_params = ("gravity", "eos")
+
+    ctx = PlanContext(DX, 1.3 * DX, None, {}, [], {"gravity": TP(), "eos": TP(enabled=False),
+                                                    "kgc": TP()}).for_term(Reader)
+    assert list(ctx.terms) == ["gravity"] and [k for k, _ in ctx.terms.items()] == ["gravity"]
 
 
 def test_a_misspelt_hook_names_the_close_match():
@@ -337,6 +482,9 @@ def test_a_failing_constants_is_reported_as_the_terms_defect():
     ("materials.rubber.shear_modulus=false", "materials.rubber.shear_modulus: expected a number"),
     ("case.speed=true", "case.speed: expected a number"),
     ("neighbours.sort=yes", "neighbours.sort: expected true or false, got \"yes\""),
+    ("terms.artificial_stress.e='0.3'", "terms.artificial_stress.e: expected a number, not a "
+                                        "quoted string"),
+    ("kernel.type=gauss", "kernel.type: unknown kernel 'gauss'"),
 ])
 def test_numbers_and_booleans_are_strict(override, says):
     with pytest.raises(ConfigError) as e:
