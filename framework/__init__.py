@@ -15,17 +15,26 @@ Python API::
 
 __version__ = "0.1.0"
 
+import os as _os
+
+# before netCDF4 (and so HDF5) is imported: the file a run writes is not locked, so another
+# process can open the running output (HDF5 reads this once, when the library starts)
+_os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
+
 from .config import load_config  # noqa: E402
-from .errors import ConfigError, HydrosphError, InputError, PlanError, PluginError, RunError  # noqa: E402
+from .errors import (ConfigError, HydrosphError, InputError, PlanError, PluginError,  # noqa: E402
+                     RunError, RunInterrupted)
 from .kinds import Case, Integrator, Kernel, Material  # noqa: E402
 from .params import Params  # noqa: E402
 from .particles import Body, CaseGeometry, ProbeRef  # noqa: E402
 from .pluginmanager import hookimpl  # noqa: E402
+from .output import open_run  # noqa: E402
 from .runner import run  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 
 __all__ = [
     "Body", "Case", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "Integrator",
     "Kernel", "Material", "Params", "PlanError", "PluginError", "ProbeRef", "RunError",
+    "RunInterrupted", "open_run",
     "Simulation", "hookimpl", "load_config", "run", "__version__",
 ]

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import HydrosphError, RunError
+from .errors import HydrosphError, RunError, RunInterrupted
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -120,7 +120,7 @@ def cmd_run(args) -> int:
     # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
     progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
     ds = run(cfg, out=out, overwrite=args.overwrite, progress=progress, registry=reg,
-             plugin_manager=pm)
+             plugin_manager=pm, resume=args.resume)
     if not args.quiet:
         print(f"wrote {out}: {ds.sizes['particle']} particles, {ds.sizes['time']} frames, "
               f"{ds.attrs.get('steps')} steps in {ds.attrs.get('wall_time_s', 0):.1f} s")
@@ -175,7 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = with_config(sub.add_parser("run", help="run a simulation"))
     r.add_argument("-o", "--output", help="netCDF output file (default: CONFIG_STEM.nc)")
-    r.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    r.add_argument("--overwrite", action="store_true", help="replace an existing output file, "
+                   "or the OUT.partial of a stopped run")
+    r.add_argument("--resume", action="store_true", help="continue the stopped run in "
+                   "OUT.partial from its last checkpoint (bit-identical to an uninterrupted "
+                   "run), or extend a completed OUT with a later --set time.t_end")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
     with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
@@ -219,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"run failed {text}" if text.startswith("at t = ") else f"run failed: {text}",
               file=sys.stderr)
         return EXIT_RUN_FAILED
+    except RunInterrupted as exc:
+        print(f"interrupted: {exc}", file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

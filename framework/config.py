@@ -75,6 +75,13 @@ class OutputConfig(Strict):
         None, gt=0, description="interval between probe samples [s]; null = every step")
     precision: Literal["float64", "float32"] = Field(
         "float64", description="floating-point type of the particle frames in the file")
+    checkpoint_every: float | None = Field(
+        None, gt=0, description="interval between checkpoints of the complete state [s of "
+        "simulated time]; null = with every frame. A checkpoint is also written at every clean "
+        "stop; `hydrosph run ... --resume` continues from the last one")
+    checkpoint_wall: float | None = Field(
+        600.0, gt=0, description="also write a checkpoint when this much wall-clock time [s] "
+        "has passed since the last one; null = only by simulated time")
     fields: list[str] = Field(
         default_factory=list, description="fields written to every frame besides position, "
         "velocity, density, pressure and deviatoric_stress: any floating-point field of the "

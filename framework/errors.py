@@ -28,3 +28,17 @@ class InputError(HydrosphError):
 
 class RunError(Exception):
     """The simulation failed while running (non-finite state, ...). CLI exit code 1."""
+
+
+class RunInterrupted(Exception):
+    """A signal (SIGTERM, SIGHUP, SIGINT) stopped the run after a complete step; its frame and
+    checkpoint were written. The CLI exits with 128 + the signal number (143, 129, 130)."""
+
+    def __init__(self, signum: int, path, t: float):
+        import signal
+
+        self.signum, self.path, self.t = signum, path, t
+        self.exit_code = 128 + signum
+        super().__init__(f"{signal.Signals(signum).name} stopped the run at t = {t:.6g} s; the "
+                         f"frame of that moment and a checkpoint are in {path} (status "
+                         f"interrupted): continue it with --resume")

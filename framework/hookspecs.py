@@ -84,8 +84,8 @@ def hydrosph_output_written(simulation, path, time):
 
     :param simulation: the running simulation.
     :param path: the file being written (``pathlib.Path``): ``OUT.partial`` while the run
-        goes; it is renamed to ``OUT`` when the run completes. Read it with
-        ``HDF5_USE_FILE_LOCKING=FALSE`` from another process.
+        goes; it is renamed to ``OUT`` when the run completes. Another process can read it
+        while the run goes (:func:`hydrosph.open_run` trims it to the frames written).
     :param time: simulated time of the frame [s].
     """
 
@@ -95,7 +95,7 @@ def hydrosph_run_end(simulation, path, status):
     """Called once when a run stops.
 
     :param simulation: the simulation.
-    :param path: where the results are: ``OUT``, or ``OUT.partial`` when a failed run could not
-        replace an existing ``OUT`` (earlier results are never lost).
+    :param path: where the results are: ``OUT`` when the run completed, else ``OUT.partial``
+        (a failed or interrupted run never replaces an earlier ``OUT``).
     :param status: ``"completed"``, ``"failed"`` or ``"interrupted"``.
     """

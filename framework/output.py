@@ -1,18 +1,27 @@
-"""The only module that knows netCDF/xarray: the output contract.
+"""The output contract: a netCDF4 file per run, written as the run goes.
 
 Dims: time, particle, space ("x", "y"), component ("xx", "xy", "yy"), tensor_component ("xx",
 "xy", "yx", "yy", for written TENSOR2 fields), probe, probe_time, gauge. The per-frame variables
 come from the field catalogue: ``x``, ``v``, ``rho``, ``p``, ``tau`` (``position``,
 ``velocity``, ``density``, ``pressure``, ``deviatoric_stress``) and every field listed in
 ``output.fields``, each with the units and long name of its :class:`~hydrosph.fields.FieldSpec`.
-Frames are appended as the run goes to ``OUT.partial`` (valid after every flush; another process
-can read it with ``HDF5_USE_FILE_LOCKING=FALSE``), renamed to ``OUT`` at the end; global
-attributes carry the resolved config, the plan, the enabled terms, dx, h, dt and the version.
+
+Written so that a fault loses at most the frame being written: the file ``OUT.partial`` is
+allocated in full when the run starts (``time`` and ``probe_time`` have the sizes the
+:class:`~hydrosph.schedule.Schedule` computes, every variable stored contiguously), so the run
+never grows it - a full disk or a file-size limit is refused before the first step - and each
+frame overwrites its own slot in place. ``frames_written`` and ``probe_samples_written`` count
+the slots completely written; they are updated after the data and synced, so a reader (another
+process can open the running file: hydrosph disables HDF5's file locking for the file it writes)
+never sees half a frame: :func:`open_run` trims to them. When the run completes the file is
+renamed ``OUT`` (compacted first if a schedule was an upper bound); global attributes carry the
+resolved config, the plan, the enabled terms, dx, h, dt and the version.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import time as _time
 from pathlib import Path
 
 import netCDF4
@@ -72,25 +81,49 @@ def component_dim(spec) -> str:
     return COMPONENT_DIMS.get(spec.components, f"{spec.name}_component")
 
 
-class OutputWriter:
-    """Writes a run into a netCDF4 file frame by frame."""
+def frame_bytes(sim, precision: str, capacity: tuple[int, int]) -> int:
+    """Size [bytes] of the output of ``sim`` with room for ``capacity`` (frames, samples)."""
+    cat = sim.registry.fields
+    item = 8 if precision == "float64" else 4
+    per_frame = sum(cat[f].ncomp for f in frame_fields(sim)) * sim.n * item + 8
+    diag = sim.diagnostics
+    per_sample = 8 * (1 + 4 * len(diag.probe_names) + len(diag.gauge_names))
+    return capacity[0] * per_frame + capacity[1] * per_sample + 64 * sim.n + 1_000_000
 
-    def __init__(self, path: Path, sim, version: str, dt_label: str):
+
+class OutputWriter:
+    """Writes a run into a netCDF4 file with room for ``capacity`` = (frames, probe samples).
+
+    ``tmp`` is the file written (default ``OUT.partial``); ``close`` renames it to ``path``."""
+
+    def __init__(self, path: Path, sim, version: str, dt_label: str,
+                 capacity: tuple[int, int], tmp: Path | None = None):
         self.path = Path(path)
         self.sim = sim
-        self.tmp = self.path.with_name(self.path.name + ".partial")
-        self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+        self.tmp = tmp or self.path.with_name(self.path.name + ".partial")
+        self.capacity = capacity
         self.fields = frame_fields(sim)
-        self._dimensions()
-        self._particles()
-        self._probes_and_gauges()
-        self.frame_vars = self._frame_variables()
-        self._attributes(version, dt_label)
-        self.ds.sync()
+        self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+        try:
+            self._dimensions()
+            self._particles()
+            self._probes_and_gauges()
+            self.frame_vars = self._frame_variables()
+            self._attributes(version, dt_label)
+            self._allocate()
+        except (OSError, RuntimeError) as exc:
+            self.ds.close()
+            self.tmp.unlink(missing_ok=True)
+            from .runfiles import write_error
+
+            raise write_error(self.tmp, exc, 0) from None
         self.nframe = 0
         self.nprobe = 0
+        self.mark()
 
     def _var(self, name, dtype, dims, units, long_name, **kw):
+        if dims and dims[0] in ("time", "probe_time") and np.dtype(dtype).kind == "f":
+            kw.setdefault("fill_value", np.nan)  # slots not yet written read as NaN
         v = self.ds.createVariable(name, dtype, dims, **kw)
         if units is not None:
             v.units = units
@@ -105,8 +138,9 @@ class OutputWriter:
     def _dimensions(self) -> None:
         ds, sim, cat = self.ds, self.sim, self.sim.registry.fields
         diag = sim.diagnostics
-        for name, size in (("time", None), ("particle", sim.n), ("probe", len(diag.probe_names)),
-                           ("probe_time", None), ("gauge", len(diag.gauge_names))):
+        nf, nps = self.capacity
+        for name, size in (("time", nf), ("particle", sim.n), ("probe", len(diag.probe_names)),
+                           ("probe_time", nps), ("gauge", len(diag.gauge_names))):
             ds.createDimension(name, size)
         self._var("time", "f8", ("time",), "s", "simulated time")
         self._var("probe_time", "f8", ("probe_time",), "s", "simulated time of probe samples")
@@ -168,8 +202,7 @@ class OutputWriter:
         for name in self.fields:
             spec = cat[name]
             dims = ("time", "particle") + ((component_dim(spec),) if spec.components else ())
-            chunks = [1 if d == "time" else self.ds.dimensions[d].size for d in dims]
-            v = self._var(spec.variable, prec, dims, spec.units, spec.long_name, chunksizes=chunks)
+            v = self._var(spec.variable, prec, dims, spec.units, spec.long_name, contiguous=True)
             v.coordinates = "body material"
             v.field = name
             out.append((v, name))
@@ -194,12 +227,31 @@ class OutputWriter:
         ds.n_particles = sim.n
         ds.status = "running"
         ds.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        # the numbers the time loop updates in place (attributes would be rewritten)
+        for name, dtype, units, long_name in (
+                ("frames_written", "i8", "1", "number of frames completely written"),
+                ("probe_samples_written", "i8", "1", "number of probe samples completely written"),
+                ("last_update", "f8", "s", "wall-clock time of the last flush, seconds since "
+                 "1970-01-01 UTC")):
+            self._var(name, dtype, (), units, long_name)
+
+    def _allocate(self) -> None:
+        """Write every variable's last slot, so that the file gets its full size now: a disk
+        or a file-size limit too small shows here, before the first step, and the frames later
+        only overwrite space the file already has."""
+        for v in self.ds.variables.values():
+            if v.dimensions and v.dimensions[0] in ("time", "probe_time") and v.size:
+                v[v.shape[0] - 1] = np.nan if v.dtype.kind == "f" else 0
+        self.ds.sync()
 
     def write_frame(self, t: float) -> None:
         k = self.nframe
-        self.ds["time"][k] = t
+        if k >= self.capacity[0]:
+            raise RuntimeError(f"the output has room for {self.capacity[0]} frames (the "
+                               f"schedule's count); frame {k + 1} at t = {t:g} s is one more")
         for v, fld in self.frame_vars:
             v[k] = self.sim.store.by_id(fld)
+        self.ds["time"][k] = t
         self.nframe += 1
 
     def write_probes(self, times: list[float], positions: list[np.ndarray],
@@ -208,6 +260,9 @@ class OutputWriter:
             return
         k = self.nprobe
         m = len(times)
+        if k + m > self.capacity[1]:
+            raise RuntimeError(f"the output has room for {self.capacity[1]} probe samples; "
+                               f"{k + m} were taken (set output.probe_every)")
         pos = np.asarray(positions)
         x0 = self.x0_by_id[self.diagnostics.probe_pids]
         self.ds["probe_time"][k:k + m] = np.asarray(times)
@@ -218,17 +273,48 @@ class OutputWriter:
             self.ds["gauge_level"][k:k + m] = np.asarray(levels)
         self.nprobe += m
 
-    def sync(self) -> None:
+    def mark(self) -> None:
+        """Record what is completely written, after the data, and flush it to disk."""
+        self.ds.sync()
+        self.ds["frames_written"][...] = self.nframe
+        self.ds["probe_samples_written"][...] = self.nprobe
+        self.ds["last_update"][...] = _time.time()
         self.ds.sync()
 
+    def sync(self) -> None:
+        self.mark()
+
     def close(self, status: str, **attrs) -> None:
+        """Close with ``status``; a completed run becomes ``OUT`` (compacted to what was written
+        if the schedule was an upper bound). A run that did not complete stays in
+        ``OUT.partial``: earlier results in ``OUT`` are never replaced by a failed run."""
+        self.final = self.tmp
+        self.mark()
         self.ds.status = status
         for k, v in attrs.items():
             setattr(self.ds, k, v)
         self.ds.close()
-        # a failed run never replaces earlier results: it stays in OUT.partial
-        if status == "completed" or not self.path.exists():
+        if status == "completed":
+            if (self.nframe, self.nprobe) != tuple(self.capacity):
+                compact(self.tmp, self.nframe, self.nprobe)
             self.tmp.replace(self.path)
             self.final = self.path
-        else:
-            self.final = self.tmp
+
+
+def compact(path: Path, nframe: int, nprobe: int) -> None:
+    """Rewrite ``path`` with ``time`` and ``probe_time`` cut to the slots written."""
+    tmp = path.with_name(path.name + ".compact")
+    sizes = {"time": nframe, "probe_time": nprobe}
+    with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w", format="NETCDF4") as dst:
+        dst.setncatts({k: src.getncattr(k) for k in src.ncattrs()})
+        for name, dim in src.dimensions.items():
+            dst.createDimension(name, sizes.get(name, dim.size))
+        for name, v in src.variables.items():
+            attrs = {k: v.getncattr(k) for k in v.ncattrs()}
+            numeric = v.datatype is not str and v.dimensions
+            w = dst.createVariable(name, v.datatype, v.dimensions, contiguous=bool(numeric),
+                                   fill_value=attrs.pop("_FillValue", None))
+            w.setncatts(attrs)
+            cut = sizes.get(v.dimensions[0]) if v.dimensions else None
+            w[...] = v[:cut] if cut is not None else v[...]
+    tmp.replace(path)

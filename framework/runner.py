@@ -1,29 +1,41 @@
-"""A run, top to bottom: :func:`run` sets up a :class:`~hydrosph.simulation.Simulation`, opens
-the output, and hands both to the :class:`TimeLoop`, which steps, writes frames and probe
-samples, reports progress and calls the observer hooks; then the results are returned as an
-``xarray.Dataset``. This is the only module with a time loop.
+"""A run, top to bottom: :func:`run` checks what the output path holds, takes the run's lock,
+sets up a :class:`~hydrosph.simulation.Simulation` (restored from its checkpoint when the run
+resumes), opens the output, and hands both to the :class:`TimeLoop`, which steps, writes frames,
+probe samples and checkpoints, reports progress, calls the observer hooks and stops cleanly on
+SIGTERM, SIGHUP or SIGINT; then the results are returned as an ``xarray.Dataset``. This is the
+only module with a time loop.
 """
 
 from __future__ import annotations
 
-import math
+import signal
 import sys
 import tempfile
+import threading
 import time as _time
+from contextlib import contextmanager
 from pathlib import Path
 
+from . import checkpoint as ckpt
 from .diagnostics import check_finite, check_speed
-from .errors import RunError
-from .output import OutputWriter, check_output_path
+from .errors import InputError, RunError, RunInterrupted
+from .output import OutputWriter, frame_bytes
 from .particles import Body
 from .pluginmanager import plugin_name
 from .progress import Progress
+from .runfiles import (RunFiles, RunLock, check_folder, check_space, check_start, copy_frames,
+                       write_error)
+from .schedule import Schedule
 from .simulation import Simulation
+
+#: probe samples are flushed to the file at least this often [s of wall time], so that a
+#: kill -9 loses no more than this much of them
+PROBE_FLUSH_S = 10.0
 
 
 def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         overwrite: bool = False, progress: bool | str | None = None, registry=None,
-        plugin_manager=None):
+        plugin_manager=None, resume: bool = False):
     """Run a simulation and return its output as an ``xarray.Dataset``.
 
     Parameters
@@ -31,15 +43,19 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     config : RunConfig from :func:`hydrosph.load_config` (or a path / dict, loaded for you).
     out : netCDF file to write as the run goes; ``None`` = a temporary file, loaded into memory.
     bodies : user-built bodies (replace the config's case); see :class:`hydrosph.Body`.
-    overwrite : replace an existing ``out`` (otherwise an existing file is an error).
+    overwrite : replace an existing ``out`` or the ``out.partial`` of a stopped run.
     progress : True = a progress bar, ``"lines"`` = a plain progress line on stderr every 30 s
         of wall time (for logs), False = none; default: the bar when stderr is a terminal.
     registry, plugin_manager : from :func:`hydrosph.pluginmanager.make_plugin_manager` /
         ``build_registry`` (default: built-ins + installed entry points); observer hooks of the
         plugin manager's plugins are called.
-    """
-    from . import __version__
+    resume : continue the run in ``out.partial`` (or extend a completed ``out`` to a later
+        ``time.t_end``) from its last checkpoint; the result is bit-identical to a run that
+        was never interrupted.
 
+    Raises :class:`~hydrosph.errors.RunInterrupted` when a signal stopped the run (the frame
+    and checkpoint of that moment are written; continue with ``resume=True``).
+    """
     if registry is None:
         from .pluginmanager import default_registry
 
@@ -48,25 +64,53 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         from .config import load_config
 
         config = load_config(config, registry=registry)
-    path, tmpdir = _output_path(out, overwrite)
+    if out is None:
+        if resume:
+            raise InputError("resume=True needs the output path of the run to continue (out=)")
+        with tempfile.TemporaryDirectory(prefix="hydrosph-") as tmp:
+            path = Path(tmp) / "run.nc"
+            wall = _run(config, RunFiles(path), None, bodies, progress, registry, plugin_manager,
+                        checkpoints=False)
+            return _result(path, wall, load=True)
+    files = RunFiles(Path(out))
+    check_folder(files)
+    with RunLock(files):
+        source = check_start(files, overwrite, resume)
+        wall = _run(config, files, source, bodies, progress, registry, plugin_manager)
+    return _result(files.out, wall)
+
+
+def _run(config, files: RunFiles, source: Path | None, bodies, progress, registry,
+         plugin_manager, checkpoints: bool = True) -> float:
+    """Set up (or restore), open the output, run the loop; returns the wall time [s]."""
+    from . import __version__
+
     sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
     _warn_if_dt_unstable(sim)
+    state = None
+    if source is not None:
+        saved = ckpt.load(files.checkpoint)
+        ckpt.check_resumable(saved, sim)
+        state = ckpt.restore(sim, saved)
+    schedule = Schedule(config.time, config.output)
+    capacity = schedule.capacity(None if config.time.dt else sim.stable_dt())[:2]
+    check_space(files.out.parent, frame_bytes(sim, config.output.precision, capacity)
+                + (2 * _checkpoint_bytes(sim) if checkpoints else 0), f"the output {files.out}")
     tc = config.time
-    writer = OutputWriter(path, sim, __version__,
-                          f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})")
+    label = f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})"
+    tmp = files.partial.with_name(files.partial.name + ".resume") if source else None
+    writer = OutputWriter(files.out, sim, __version__, label, capacity, tmp=tmp)
+    if source is not None:
+        copy_frames(source, writer, state["nframe"], state["nprobe"])
+        writer.tmp.replace(files.partial)
+        writer.tmp = files.partial
     bar = Progress(sys.stderr.isatty() if progress is None else progress, tc.t_end)
-    wall = TimeLoop(sim, writer, bar).run()
-    return _result(path, tmpdir, wall)
+    loop = TimeLoop(sim, writer, bar, schedule, files.checkpoint if checkpoints else None, state)
+    return loop.run()
 
 
-def _output_path(out, overwrite: bool):
-    """(path to write, temporary folder to clean up or None)."""
-    if out is None:
-        tmpdir = tempfile.TemporaryDirectory(prefix="hydrosph-")
-        return Path(tmpdir.name) / "run.nc", tmpdir
-    path = Path(out)
-    check_output_path(path, overwrite)
-    return path, None
+def _checkpoint_bytes(sim) -> int:
+    return sum(a.nbytes for a in sim.store.arrays.values()) + 8 * (sim.n * 40 + 1000)
 
 
 def _warn_if_dt_unstable(sim) -> None:
@@ -78,14 +122,10 @@ def _warn_if_dt_unstable(sim) -> None:
                   f"{limit / tc.cfl:.3g} s; the run will likely be unstable", file=sys.stderr)
 
 
-def _result(path: Path, tmpdir, wall: float):
-    import xarray as xr
+def _result(path: Path, wall: float, load: bool = False):
+    from .output import open_run
 
-    if tmpdir is not None:
-        ds = xr.load_dataset(path)
-        tmpdir.cleanup()
-    else:
-        ds = xr.open_dataset(path)
+    ds = open_run(path, load=load)
     ds.attrs["_simulation_wall_time_s"] = wall
     return ds
 
@@ -107,52 +147,126 @@ def call_observers(pm, hook: str, **kwargs) -> None:
                            f"{type(exc).__name__}: {exc}") from exc
 
 
-class TimeLoop:
-    """Steps a simulation to ``time.t_end``: frames every ``output.every``, probe samples
-    every ``output.probe_every`` (or step), observer hooks, progress; closes the output."""
+class StopRequest:
+    """SIGTERM, SIGHUP and SIGINT ask the loop to stop after the step it is in; while it writes
+    its last frame and checkpoint further signals are ignored (with a message), so the file is
+    never left half-closed. Installed only in the main thread (signals arrive there)."""
 
-    def __init__(self, sim: Simulation, writer: OutputWriter, bar: Progress):
-        self.sim, self.writer, self.bar = sim, writer, bar
-        tc, oc = sim.config.time, sim.config.output
-        self.dt, self.t_end, self.max_steps = tc.dt, tc.t_end, tc.max_steps
-        self.nsteps = None if tc.dt is None else max(1, math.ceil(tc.t_end / tc.dt - 1e-9))
-        self.every, self.probe_every = oc.every, oc.probe_every
-        self.next_frame = self.next_probe = 0.0
+    SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
+
+    def __init__(self):
+        self.signum: int | None = None
+
+    def _handler(self, signum, frame) -> None:
+        name = signal.Signals(signum).name
+        if self.signum is None:
+            self.signum = signum
+            print(f"\nhydrosph: {name} received: stopping after this step (frame and checkpoint "
+                  f"are written; continue with --resume)", file=sys.stderr, flush=True)
+        else:
+            print(f"hydrosph: {name} ignored: already stopping, writing the last frame",
+                  file=sys.stderr, flush=True)
+
+    @contextmanager
+    def installed(self):
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
+        try:
+            yield
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+
+
+class TimeLoop:
+    """Steps a simulation to ``time.t_end``: frames every ``output.every``, probe samples every
+    ``output.probe_every`` (or step), checkpoints (``output.checkpoint_every`` of simulated time
+    or ``output.checkpoint_wall`` of wall time, and at every clean stop), observer hooks,
+    progress; closes the output. ``state``: the loop position of a restored checkpoint."""
+
+    def __init__(self, sim: Simulation, writer: OutputWriter, bar: Progress, schedule: Schedule,
+                 checkpoint: Path | None = None, state: dict | None = None):
+        self.sim, self.writer, self.bar, self.schedule = sim, writer, bar, schedule
+        oc = sim.config.output
+        self.checkpoint, self.ckpt_every, self.ckpt_wall = checkpoint, oc.checkpoint_every, \
+            oc.checkpoint_wall
+        state = state or {}
+        self.next_frame = state.get("next_frame", 0.0)
+        self.next_probe = state.get("next_probe", 0.0)
+        self.next_ckpt = state.get("next_ckpt", 0.0)
+        self.last_sampled = state.get("last_sampled", -1)
         self.samples: tuple[list, list, list] = ([], [], [])  # times, probe positions, levels
         self.pm = sim.pm
         self.step_hook = hook_has_impls(self.pm, "hydrosph_step_end")
+        self.stop = StopRequest()
+        self.framed = False  # a frame was written at the current time
+
+    def position(self) -> dict:
+        """Where the loop stands, as a checkpoint records it."""
+        return {"next_frame": self.next_frame, "next_probe": self.next_probe,
+                "next_ckpt": self.next_ckpt, "last_sampled": self.last_sampled,
+                "nframe": self.writer.nframe, "nprobe": self.writer.nprobe}
 
     def run(self) -> float:
-        """Run to the end; returns the wall time [s]. Raises RunError on a failed run."""
+        """Run to the end; returns the wall time [s]. Raises RunError on a failed run and
+        RunInterrupted when a signal stopped it."""
         sim = self.sim
         status = "failed"
-        self.wall0 = _time.perf_counter()
-        try:
-            call_observers(self.pm, "hydrosph_run_start", simulation=sim)
-            while True:
-                t = sim.t
-                eps = 0.5 * (self.dt if self.dt else sim.stable_dt())
-                if t >= self.next_frame - eps:
-                    self._frame(t)
-                if self.probe_every is None or t >= self.next_probe - eps:
-                    self._sample(t)
-                if self._done(t):
-                    break
-                self._advance(t)
-            self.writer.write_probes(*self.samples)
-            check_finite(sim)
-            status = "completed"
-        except KeyboardInterrupt:
-            status = "interrupted"
-            raise
-        except RunError:
-            raise
-        except Exception as exc:
-            raise RunError(f"at t = {sim.t:.6g} s (step {sim.step_count}): "
-                           f"{type(exc).__name__}: {exc}") from exc
-        finally:
-            self._close(status)
+        self.wall0 = self.last_flush = self.last_ckpt_wall = _time.perf_counter()
+        self.step0 = sim.step_count  # a resumed run reports its own speed
+        with self.stop.installed():
+            try:
+                call_observers(self.pm, "hydrosph_run_start", simulation=sim)
+                status = self._loop()
+            except (RunError, InputError):
+                raise
+            except Exception as exc:
+                raise RunError(f"at t = {sim.t:.6g} s (step {sim.step_count}): "
+                               f"{type(exc).__name__}: {exc}") from exc
+            finally:
+                self._close(status)
+        if status == "interrupted":
+            raise RunInterrupted(self.stop.signum, self.writer.final, sim.t)
         return sim.wall_time
+
+    def _loop(self) -> str:
+        sim = self.sim
+        while True:
+            t = sim.t
+            eps = 0.5 * (self.schedule.dt if self.schedule.dt else sim.stable_dt())
+            self.framed = False
+            if self.schedule.due(t, self.next_frame, eps):
+                self._frame(t)
+            if self._sample_due(t, eps):
+                self._sample(t)
+            if self._checkpoint_due(t, eps):
+                self._checkpoint()
+            if self.schedule.done(t, sim.step_count):
+                break
+            if self.stop.signum is not None:
+                self._interrupt(t)
+                return "interrupted"
+            self._advance(t)
+        self._flush()
+        check_finite(sim)
+        self._checkpoint()  # at every clean stop
+        return "completed"
+
+    def _sample_due(self, t: float, eps: float) -> bool:
+        if self.schedule.probe_every is None:
+            return self.sim.step_count != self.last_sampled
+        return self.schedule.due(t, self.next_probe, eps)
+
+    def _checkpoint_due(self, t: float, eps: float) -> bool:
+        if self.checkpoint is None:
+            return False
+        wall = self.ckpt_wall is not None and \
+            _time.perf_counter() - self.last_ckpt_wall >= self.ckpt_wall
+        if self.ckpt_every is None:
+            return self.framed or wall
+        return self.schedule.due(t, self.next_ckpt, eps) or wall
 
     def _frame(self, t: float) -> None:
         """Write a frame of the state at ``t`` and the probe samples taken so far."""
@@ -161,52 +275,91 @@ class TimeLoop:
             sim.evaluate()
         sim.refresh_state()  # pressure from the density being written
         check_finite(sim)
-        self.writer.write_frame(t)
-        self.writer.write_probes(*self.samples)
-        self.samples = ([], [], [])
-        self.writer.sync()
+        self._io(self.writer.write_frame, t)
+        self._flush()
         call_observers(self.pm, "hydrosph_output_written", simulation=sim, path=self.writer.tmp,
                        time=t)
-        self.next_frame = (round(t / self.every) + 1) * self.every
+        self.next_frame = self.schedule.following(t, self.schedule.every)
+        self.framed = True
 
     def _sample(self, t: float) -> None:
         diag = self.sim.diagnostics
         self.samples[0].append(t)
         self.samples[1].append(diag.probe_positions())
         self.samples[2].append(diag.gauge_levels())
-        if self.probe_every is not None:
-            self.next_probe = (round(t / self.probe_every) + 1) * self.probe_every
+        self.last_sampled = self.sim.step_count
+        if self.schedule.probe_every is not None:
+            self.next_probe = self.schedule.following(t, self.schedule.probe_every)
 
-    def _done(self, t: float) -> bool:
-        sim = self.sim
-        done = (self.nsteps is not None and sim.step_count >= self.nsteps) or \
-            t >= self.t_end * (1 - 1e-12)
-        return done or (self.max_steps is not None and sim.step_count >= self.max_steps)
+    def _flush(self) -> None:
+        """Write the probe samples taken so far, then the counters (``mark``), synced."""
+        self._io(self.writer.write_probes, *self.samples)
+        self.samples = ([], [], [])
+        self._io(self.writer.mark)
+        self.last_flush = _time.perf_counter()
+
+    def _checkpoint(self) -> None:
+        if self.checkpoint is None:
+            return
+        self._flush()
+        if self.ckpt_every is not None:
+            self.next_ckpt = self.schedule.following(self.sim.t, self.ckpt_every)
+        try:
+            ckpt.save(self.checkpoint, self.sim, self.position())
+        except OSError as exc:
+            raise write_error(self.checkpoint, exc, self.writer.nframe) from None
+        self.last_ckpt_wall = _time.perf_counter()
+
+    def _interrupt(self, t: float) -> None:
+        """A signal: checkpoint (the resume starts here and drops the frame below), then a
+        frame of this moment, so that the partial output shows where the run stopped."""
+        self._checkpoint()
+        if not self.framed:
+            self._frame(t)
+
+    def _io(self, fn, *args) -> None:
+        try:
+            fn(*args)
+        except (OSError, RuntimeError) as exc:
+            raise write_error(self.writer.tmp, exc, self.writer.nframe) from None
 
     def _advance(self, t: float) -> None:
         """One step (fixed or CFL), the blow-up check, the step hook, the progress display."""
         sim = self.sim
-        if self.dt is not None:
-            sim.step(self.dt)
-            sim.t = sim.step_count * self.dt
+        if self.schedule.dt is not None:
+            sim.step(self.schedule.dt)
+            sim.t = sim.step_count * self.schedule.dt
         else:
-            dt = min(sim.stable_dt(), self.t_end - t)
+            dt = min(sim.stable_dt(), self.schedule.t_end - t)
             sim.step(dt)
             sim.t = t + dt
         check_speed(sim)
         if self.step_hook:
             call_observers(self.pm, "hydrosph_step_end", simulation=sim, step=sim.step_count,
                            time=sim.t)
-        wall = _time.perf_counter() - self.wall0
-        self.bar.update(sim.t, sim.step_count / max(wall, 1e-9), wall=wall)
+        now = _time.perf_counter()
+        if any(self.samples) and now - self.last_flush >= PROBE_FLUSH_S:
+            self._flush()
+        wall = now - self.wall0
+        self.bar.update(sim.t, (sim.step_count - self.step0) / max(wall, 1e-9), wall=wall)
 
     def _close(self, status: str) -> None:
+        """Flush the pending probe samples (a failed run keeps them too) and close the file."""
         sim = self.sim
         wall = _time.perf_counter() - self.wall0
-        self.bar.update(sim.t, sim.step_count / max(wall, 1e-9), force=True, wall=wall)
+        self.bar.update(sim.t, (sim.step_count - self.step0) / max(wall, 1e-9), force=True,
+                        wall=wall)
         self.bar.close()
-        self.writer.close(status, wall_time_s=wall, steps=sim.step_count, t_final=sim.t,
-                          neighbour_builds=sim.nl.builds)
         sim.wall_time = wall
+        try:
+            self.writer.write_probes(*self.samples)
+        except (OSError, RuntimeError):
+            pass  # the probe samples up to the last flush are kept
+        self.samples = ([], [], [])
+        try:
+            self.writer.close(status, wall_time_s=wall, steps=sim.step_count, t_final=sim.t,
+                              neighbour_builds=sim.nl.builds)
+        except (OSError, RuntimeError) as exc:
+            raise write_error(self.writer.tmp, exc, self.writer.nframe) from None
         call_observers(self.pm, "hydrosph_run_end", simulation=sim, path=self.writer.final,
                        status=status)

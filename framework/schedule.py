@@ -73,9 +73,9 @@ class Schedule:
 
 def _count(times: np.ndarray, every: float, eps: float) -> int:
     """How many of the step ``times`` the frame rule selects (one frame per planned time)."""
-    count, nxt, i = 0, 0.0, 0
-    while True:
-        i = int(np.searchsorted(times, nxt - eps, side="left"))
+    count, nxt, i = 0, 0.0, -1
+    while True:  # at most one per step time (an interval shorter than dt samples every step)
+        i = max(int(np.searchsorted(times, nxt - eps, side="left")), i + 1)
         if i >= len(times):
             return count
         t = float(times[i])

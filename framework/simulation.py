@@ -17,6 +17,7 @@ import numpy as np
 
 from . import jit
 from .bodies import build_geometry, build_particles
+from .checkpoint import bodies_hash
 from .diagnostics import Diagnostics
 from .errors import ConfigError
 from .fields import WALL
@@ -81,8 +82,9 @@ class Simulation:
         self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
         for cp in (*self.passes, *self.after_step):
             self.timings[f"pass:{cp.stage}"] = 0.0
-        self._update_rows()
+        self.refresh_rows()
         self.apply_constraints()  # the initial state obeys the bounds too
+        self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 
     # ------------------------------------------------------------------ what it is made of
     @property
@@ -110,7 +112,7 @@ class Simulation:
                                   f"({spec.long_name}); enable the term that does or remove "
                                   f"it from output.fields")
 
-    def _update_rows(self) -> None:
+    def refresh_rows(self) -> None:
         """Rows of clamped and of wall particles (they change when the store is reordered)."""
         A = self.store.arrays
         rows = np.flatnonzero(A["fixed"])
@@ -172,7 +174,7 @@ class Simulation:
             t0 = _time.perf_counter()
             if self.config.neighbours.sort:
                 self.store.reorder(self.nl.sort_permutation(x))
-                self._update_rows()
+                self.refresh_rows()
             self.nl.build(self.store.arrays["x"])
             self.timings["neighbours"] += _time.perf_counter() - t0
 

@@ -258,7 +258,12 @@ def _reference_density(ds, materials: dict, registry=None) -> np.ndarray:
         if entry is None:
             raise InputError(f"materials.{name}: type {(m or {}).get('type')!r} is not "
                              f"registered, so its reference density is unknown")
-        params = entry.obj.Params.model_validate(m)
+        try:
+            params = entry.obj.Params.model_validate(m)
+        except ValueError as exc:  # pydantic's ValidationError
+            raise InputError(f"materials.{name}: the run's stored config does not validate "
+                             f"({' '.join(str(exc).split())[:200]}), so its reference density "
+                             f"is unknown") from None
         by_material[name] = float(entry.obj.properties(params)["rho0"])
     return np.array([by_material[str(m)] for m in ds.material.values])
 

@@ -88,7 +88,5 @@ def test_a_supersonic_particle_stops_the_run_with_a_clear_error(tmp_path):
     with pytest.raises(hydrosph.RunError, match=r"particle 3 of body 'b' .* moves at 80 m/s, "
                                                 r"faster than the largest sound speed c0 = 50"):
         hydrosph.run(cfg, out=out, bodies=[hydrosph.Body("b", "solid", x, v)], progress=False)
-    import xarray as xr
-
-    with xr.open_dataset(out) as ds:          # what ran is kept, marked as failed
+    with hydrosph.open_run(out) as ds:        # what ran is kept in OUT.partial, marked failed
         assert ds.attrs["status"] == "failed"

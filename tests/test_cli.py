@@ -74,10 +74,13 @@ def test_unstable_run_exit_1_and_keeps_partial_file(tmp_path, capsys):
                "--set", "time.t_end=2e-2", "--set", "output.every=2e-4"])
     assert rc == 1
     assert "unstable" in capsys.readouterr().err
-    import xarray as xr
+    assert not out.exists()          # OUT is for completed runs; a failed one stays .partial
+    import hydrosph
 
-    with xr.open_dataset(out) as ds:
+    with hydrosph.open_run(out) as ds:               # falls back to OUT.partial
         assert ds.attrs["status"] == "failed"
+        assert ds.sizes["time"] == int(ds.frames_written) >= 1
+        assert ds.sizes["probe_time"] >= 1           # the samples before the blow-up are kept
 
 
 def test_console_script_installed():

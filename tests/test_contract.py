@@ -356,7 +356,7 @@ def test_a_failing_observer_is_named_and_the_output_is_closed(tmp_path):
                      plugin_manager=pm)
     import netCDF4
 
-    with netCDF4.Dataset(tmp_path / "o.nc") as ds:   # closed, with a status
+    with netCDF4.Dataset(tmp_path / "o.nc.partial") as ds:   # closed, with a status
         assert ds.status == "failed"
 
 

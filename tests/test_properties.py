@@ -104,8 +104,9 @@ def test_interface_diagnostics_on_a_hand_made_run():
     from hydrosph.validation import interface
 
     dx = 0.01
-    cfg = {"materials": {"water": {"type": "fluid", "density": 1000.0},
-                         "rubber": {"type": "elastic_solid", "density": 1100.0}}}
+    cfg = {"materials": {"water": {"type": "fluid", "density": 1000.0, "sound_speed": 40.0},
+                         "rubber": {"type": "elastic_solid", "density": 1100.0,
+                                    "sound_speed": 60.0, "shear_modulus": 1e6}}}
     pos = np.array([[[0.0, 0.0], [dx, 0.0], [0.0, 3 * dx]],
                     [[0.0, 0.0], [1.1 * dx, 0.0], [1.1 * dx, 0.3 * dx]]])
     rho = np.array([[1100.0, 1100.0, 1000.0], [1100.0, 1100.0, 1002.0]])

@@ -250,15 +250,18 @@ def test_compare_cli_names_a_missing_reference_folder(tmp_path, capsys):
 # ---------------------------------------------------------------------- interface phases
 def _two_frames(types: dict, phase=None) -> xr.Dataset:
     """The hand-made run of test_properties: two solid particles and one fluid particle."""
-    cfg = {"materials": {"water": {"type": types["water"], "density": 1000.0},
-                         "rubber": {"type": types["rubber"], "density": 1100.0}}}
+    cfg = {"materials": {"water": {"type": types["water"], "density": 1000.0,
+                                   "sound_speed": 40.0},
+                         "rubber": {"type": types["rubber"], "density": 1100.0,
+                                    "sound_speed": 60.0, "shear_modulus": 1e6}}}
     pos = np.array([[[0.0, 0.0], [DX, 0.0], [0.0, 3 * DX]],
                     [[0.0, 0.0], [1.1 * DX, 0.0], [1.1 * DX, 0.3 * DX]]])
     rho = np.array([[1100.0, 1100.0, 1000.0], [1100.0, 1100.0, 1002.0]])
     data = {"position": (("time", "particle", "space"), pos),
             "density": (("time", "particle"), rho)}
-    if phase is not None:
+    if phase is not None:  # a new output: its phase and reference density are written
         data["phase"] = ("particle", phase)
+        data["rho0"] = ("particle", [1100.0, 1100.0, 1000.0])
     return xr.Dataset(data, coords={"time": [0.0, 0.5],
                                     "material": ("particle", ["rubber", "rubber", "water"])},
                       attrs={"dx": DX, "config": yaml.safe_dump(cfg)})

@@ -1,0 +1,160 @@
+"""Checkpoints: everything a step reads, so that a run continues bit-identically.
+
+A checkpoint holds every array of the particle store (state, rates of the last evaluation and
+derived fields, in the current row order, with the particle ids), the neighbour list and its
+reference positions, the integrator's own state, the time loop's position (time, step, the next
+frame and probe times, the frames and samples written) and what the run was made from (the
+resolved config, a fingerprint of the generated passes and of the plugin sources, the bodies).
+It is one ``.npz`` file next to the output, ``OUT.checkpoint``, written to a temporary file,
+synced and renamed, so the file on disk is always a complete checkpoint.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError, InputError
+
+FORMAT = 1
+#: config fields a resumed run may change: a longer run, another thread count (the gather-form
+#: passes give the same numbers on any number of threads)
+RESUMABLE_CHANGES = ("time.t_end", "threads")
+
+
+def checkpoint_path(out: Path) -> Path:
+    return out.with_name(out.name + ".checkpoint")
+
+
+@dataclass
+class Checkpoint:
+    """A loaded checkpoint: ``meta`` (JSON-able) and ``arrays`` (name -> ndarray)."""
+
+    meta: dict
+    arrays: dict[str, np.ndarray]
+    path: Path
+
+
+def fingerprint(sim) -> str:
+    """Hash of what decides the numbers of a step: the generated passes and the plugins'
+    source files (a changed plugin gives different results, so a resume is refused)."""
+    from .codegen import _file_hash
+
+    h = hashlib.sha1()
+    for cp in (*sim.passes, *sim.after_step):
+        h.update(cp.source.encode())
+        for t in cp.pass_.terms:
+            h.update(_file_hash(t.cls).encode())
+    h.update(_file_hash(type(sim.integrator)).encode())
+    return h.hexdigest()
+
+
+def bodies_hash(sim) -> str:
+    """Hash of the bodies the run started from (their initial state, in particle-id order)."""
+    h = hashlib.sha1()
+    for name in ("x0", "v", "rho", "m", "fixed", "group", "mat"):
+        h.update(np.ascontiguousarray(sim.store.by_id(name)).tobytes())
+    return h.hexdigest()
+
+
+def save(path: Path, sim, loop: dict) -> None:
+    """Write the checkpoint of ``sim`` and the loop position ``loop`` atomically."""
+    arrays = {f"field__{k}": v for k, v in sim.store.arrays.items()}
+    nl = sim.nl
+    arrays.update(pid=sim.store.pid, index_of=sim.store.index_of, nl_start=nl.start,
+                  nl_nbr=nl.nbr, nl_x_ref=nl.x_ref if nl.x_ref is not None else np.zeros((0, 2)))
+    integ = getattr(sim.integrator, "checkpoint_state", None)
+    meta = {"format": FORMAT, "config": sim.config.model_dump(mode="json"),
+            "fingerprint": fingerprint(sim), "bodies": sim.bodies_hash, "t": sim.t,
+            "step": sim.step_count, "rates_current": sim.rates_current,
+            "nl_builds": nl.builds, "integrator": integ() if integ else None, "loop": loop}
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def load(path: Path) -> Checkpoint:
+    if not path.is_file():
+        raise InputError(f"no checkpoint {path}: the run stopped before its first checkpoint "
+                         f"(or was not made by hydrosph); start it again with --overwrite")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable checkpoint ({exc}); start the run again with "
+                         f"--overwrite") from None
+    meta = json.loads(str(arrays.pop("meta")))
+    if meta.get("format") != FORMAT:
+        raise InputError(f"{path}: checkpoint format {meta.get('format')} is not this "
+                         f"version's ({FORMAT}); start the run again with --overwrite")
+    return Checkpoint(meta, arrays, path)
+
+
+def config_differences(old: dict, new: dict, prefix: str = "") -> list[str]:
+    """Dotted paths where two config dumps differ."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = []
+        for k in sorted(set(old) | set(new), key=str):
+            out += config_differences(old.get(k), new.get(k), f"{prefix}{k}.")
+        return out
+    return [] if old == new else [prefix.rstrip(".")]
+
+
+def check_resumable(ckpt: Checkpoint, sim) -> None:
+    """Refuse a resume whose config, plugins or bodies differ from the checkpoint's."""
+    old, new = ckpt.meta["config"], sim.config.model_dump(mode="json")
+    changed = [d for d in config_differences(old, new) if d not in RESUMABLE_CHANGES]
+    if changed:
+        shown = "; ".join(f"{d} ({_at(new, d)!r}, the run had {_at(old, d)!r})" for d in changed)
+        raise ConfigError(f"--resume: the config differs from the run's in {shown}; only "
+                          f"{', '.join(RESUMABLE_CHANGES)} may change (start again with "
+                          f"--overwrite to change anything else)")
+    if sim.config.time.t_end < ckpt.meta["t"]:
+        raise ConfigError(f"--resume: time.t_end = {sim.config.time.t_end:g} s is before the "
+                          f"checkpoint's t = {ckpt.meta['t']:g} s")
+    if ckpt.meta["fingerprint"] != fingerprint(sim):
+        raise InputError("--resume: the plugins or hydrosph changed since the checkpoint was "
+                         "written (the generated passes differ), so the run would not continue "
+                         "as it started; start it again with --overwrite")
+    if ckpt.meta["bodies"] != sim.bodies_hash:
+        raise InputError("--resume: the bodies differ from the run's (the case geometry or the "
+                         "bodies given from Python); resume with the same ones")
+
+
+def _at(tree: dict, dotted: str):
+    for part in dotted.split("."):
+        tree = tree.get(part) if isinstance(tree, dict) else None
+    return tree
+
+
+def restore(sim, ckpt: Checkpoint) -> dict:
+    """Put the checkpoint's state into ``sim`` (in place: the field tuple stays valid); returns
+    the loop position."""
+    A = sim.store.arrays
+    for name, a in A.items():
+        a[...] = ckpt.arrays[f"field__{name}"]
+    sim.store.pid[...] = ckpt.arrays["pid"]
+    sim.store.index_of[...] = ckpt.arrays["index_of"]
+    nl = sim.nl
+    nl.start, nl.nbr = ckpt.arrays["nl_start"].copy(), ckpt.arrays["nl_nbr"].copy()
+    x_ref = ckpt.arrays["nl_x_ref"]
+    nl.x_ref = x_ref.copy() if len(x_ref) else None
+    meta = ckpt.meta
+    nl.builds = meta["nl_builds"]
+    sim.t, sim.step_count, sim.rates_current = meta["t"], meta["step"], meta["rates_current"]
+    if meta.get("integrator") is not None:
+        sim.integrator.restore_state(meta["integrator"])
+    sim.refresh_rows()
+    return meta["loop"]
