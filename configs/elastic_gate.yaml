@@ -3,7 +3,8 @@
 # gate 0.079 m x 0.005 m clamped at its top, rho0 = 1100, K = 2e7 Pa, G = 4.27e6 Pa;
 # dt = 2.5e-6 s; e = 0.3, q = 4; run to 0.4 s. Geometry choices: plugins/cases/tanks.py and
 # docs/validation.md. Full resolution dx = 1 mm (gate 5 particles thick, ~16,800 particles).
-# Quick preset: --set dx=0.0025 --set time.t_end=0.2 (~3,200 particles).
+# Quick preset: --set dx=0.0025 --set time.t_end=0.2 --unsafe-dx (~3,200 particles; the gate
+# is then 2 particles thick, under the 3 the preflight asks for: a look, not a result).
 title: "Dam break through an elastic gate (Antoci et al. 2007; Liu, Shao & Li 2013, 3.2)"
 dx: 0.001
 case:

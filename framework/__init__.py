@@ -16,16 +16,18 @@ Python API::
 __version__ = "0.1.0"
 
 from .config import load_config  # noqa: E402
-from .errors import ConfigError, HydrosphError, InputError, PlanError, PluginError, RunError  # noqa: E402
+from .errors import (ConfigError, HydrosphError, InputError, PlanError, PluginError,  # noqa: E402
+                     ResourceError, RunError)
 from .kinds import Case, Integrator, Kernel, Material  # noqa: E402
 from .params import Params  # noqa: E402
-from .particles import Body, CaseGeometry, ProbeRef  # noqa: E402
+from .particles import Body, BodyEstimate, CaseEstimate, CaseGeometry, ProbeRef  # noqa: E402
 from .pluginmanager import hookimpl  # noqa: E402
 from .runner import run  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 
 __all__ = [
-    "Body", "Case", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "Integrator",
-    "Kernel", "Material", "Params", "PlanError", "PluginError", "ProbeRef", "RunError",
-    "Simulation", "hookimpl", "load_config", "run", "__version__",
+    "Body", "BodyEstimate", "Case", "CaseEstimate", "CaseGeometry", "ConfigError",
+    "HydrosphError", "InputError", "Integrator", "Kernel", "Material", "Params", "PlanError",
+    "PluginError", "ProbeRef", "ResourceError", "RunError", "Simulation", "hookimpl",
+    "load_config", "run", "__version__",
 ]

@@ -27,21 +27,31 @@ def _load(args):
     return load_config(args.config, overrides=args.set, registry=_registry()[1])
 
 
-def cmd_validate(args) -> int:
-    cfg = _load(args)
-    from .simulation import Simulation
+def _safety(args) -> dict:
+    """The preflight's options of ``run``, ``validate`` and ``plan``."""
+    return {"unsafe_dt": args.unsafe_dt, "unsafe_dx": args.unsafe_dx,
+            "memory_budget": args.memory_budget}
 
-    pm, reg = _registry()
-    sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=False)
-    print(f"{args.config}: valid ({len(sim.plan.terms)} terms in the plan, {sim.n} particles)")
+
+def cmd_validate(args) -> int:
+    """Check the config, the plan and the estimate without building a particle."""
+    cfg = _load(args)
+    from .preflight import preflight
+
+    est = preflight(cfg, _registry()[1], **_safety(args))
+    print(f"{args.config}: valid ({len(est.plan.terms)} terms in the plan, {est.n:,} "
+          f"particles)")
+    print(est)
     return EXIT_OK
 
 
 def cmd_plan(args) -> int:
     cfg = _load(args)
+    from .preflight import preflight
     from .simulation import Simulation
 
     pm, reg = _registry()
+    preflight(cfg, reg, **_safety(args))
     # compiling (or loading from the cache) shows a plugin's compile error now, not in a run
     sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=not args.no_compile)
     print(f"{sim.n} particles in {len(sim.bodies)} bodies "
@@ -120,7 +130,7 @@ def cmd_run(args) -> int:
     # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
     progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
     ds = run(cfg, out=out, overwrite=args.overwrite, progress=progress, registry=reg,
-             plugin_manager=pm)
+             plugin_manager=pm, **_safety(args))
     if not args.quiet:
         print(f"wrote {out}: {ds.sizes['particle']} particles, {ds.sizes['time']} frames, "
               f"{ds.attrs.get('steps')} steps in {ds.attrs.get('wall_time_s', 0):.1f} s")
@@ -171,6 +181,12 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("config", help="YAML config file")
         sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a config value, e.g. --set dx=0.001 (repeatable)")
+        sp.add_argument("--unsafe-dt", action="store_true", help="allow a time.dt above the "
+                        "stability limit h/(c+|v|max) (the run will likely blow up)")
+        sp.add_argument("--unsafe-dx", action="store_true", help="allow a dx that leaves a "
+                        "body fewer than 3 particles across (at least 1)")
+        sp.add_argument("--memory-budget", metavar="SIZE", help="memory the run may use, e.g. "
+                        "8G or 512M (default: the memory available now)")
         return sp
 
     r = with_config(sub.add_parser("run", help="run a simulation"))
@@ -178,8 +194,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
     r.set_defaults(func=cmd_run)
-    with_config(sub.add_parser("validate", help="validate a config and its plan")).set_defaults(
-        func=cmd_validate)
+    with_config(sub.add_parser("validate", help="check a config and its plan without building "
+                               "anything; print the estimate: particles, memory, output size, "
+                               "steps")).set_defaults(func=cmd_validate)
     pl = with_config(sub.add_parser("plan", help="build the particles and the plan, compile "
                                     "every pass (a plugin's compile error shows here, exit 2) "
                                     "and print the plan"))

@@ -24,7 +24,24 @@ from .registry import Registry
 
 class _Loader(yaml.SafeLoader):
     """YAML 1.2 booleans: only true/false (YAML 1.1 also reads on/off/yes/no as booleans, which
-    would turn the key ``on:`` of a term into True)."""
+    would turn the key ``on:`` of a term into True); a key given twice in one mapping is an
+    error (PyYAML would keep the last value silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # `<<:` keys may be overridden
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = seen.setdefault(key, key_node.start_mark)
+            except TypeError:  # an unhashable key: PyYAML's own error follows
+                continue
+            if first is not key_node.start_mark:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first at line {first.line + 1}); give "
+                    f"each key once", key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -36,7 +53,7 @@ _Loader.add_implicit_resolver(
 
 
 def yaml_load(text: str):
-    """Parse YAML text the way hydrosph configs are read (YAML 1.2 booleans)."""
+    """Parse YAML text the way hydrosph configs are read (YAML 1.2 booleans, unique keys)."""
     return yaml.load(text, Loader=_Loader)
 
 
@@ -55,7 +72,8 @@ class TimeConfig(Strict):
     cfl: float = Field(0.25, gt=0, le=1.0,
                        description="Courant number: dt <= cfl * h / (c + |v|max) (c: c0, or the P-wave "
                        "speed in solids) and "
-                       "dt <= cfl * sqrt(h / |a|max); sets dt when dt is null, else only warns [1]")
+                       "dt <= cfl * sqrt(h / |a|max); sets dt when dt is null (a fixed dt above "
+                       "h / (c + |v|max) is refused unless --unsafe-dt) [1]")
     t_end: float = Field(gt=0, le=1e6, description="simulated end time [s]")
     integrator: str = Field("leapfrog", description="time integrator (see `hydrosph plugins`)")
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps (benchmarks)")
@@ -204,8 +222,26 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     return key.split("."), value
 
 
+def _check_overrides(overrides) -> list[str]:
+    """``overrides`` as a list of strings (a single string is not a list of them)."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, str):
+        raise ConfigError(f"overrides: expected a list of 'dotted.key=value' strings, got the "
+                          f"string {overrides!r}; write overrides=[{overrides!r}]")
+    if not isinstance(overrides, (list, tuple)):
+        raise ConfigError(f"overrides: expected a list of 'dotted.key=value' strings, got "
+                          f"{type(overrides).__name__}")
+    for k, item in enumerate(overrides):
+        if not isinstance(item, str):
+            raise ConfigError(f"overrides[{k}]: expected a 'dotted.key=value' string such as "
+                              f"'dx=0.001', got {type(item).__name__} {item!r}")
+    return list(overrides)
+
+
 def apply_overrides(raw: dict, overrides: list[str] | None) -> dict:
-    for item in overrides or []:
+    """Apply ``--set dotted.key=value`` items to the raw mapping (sections are created)."""
+    for item in _check_overrides(overrides):
         path, value = parse_override(item)
         node = raw
         for k, part in enumerate(path[:-1]):
@@ -220,18 +256,38 @@ def apply_overrides(raw: dict, overrides: list[str] | None) -> dict:
     return raw
 
 
-def read_yaml(path: str | Path) -> dict:
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"config file not found: {p}")
+def _read_text(p: Path) -> str:
+    """The config file's text: refuses a missing file, a folder, and bytes that are not UTF-8."""
     try:
-        raw = yaml_load(p.read_text())
+        if p.is_dir():
+            raise ConfigError(f"config {p} is a folder; give a YAML config file, e.g. "
+                              f"configs/rubber_rings.yaml")
+        if not p.is_file():
+            raise ConfigError(f"config file not found: {p}")
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"config {p}: cannot read it ({exc.strerror or exc})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config {p}: not a text file (byte {data[exc.start]:#04x} at "
+                          f"position {exc.start} is not UTF-8); a config is YAML text") from None
+
+
+def read_yaml(path: str | Path) -> dict:
+    """The raw mapping of a YAML config file (one message for every way it can be unreadable:
+    missing, a folder, not UTF-8, empty, not YAML, a key given twice, not a mapping)."""
+    p = Path(path)
+    text = _read_text(p)
+    try:
+        raw = yaml_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         raise ConfigError(f"{p}: not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     if raw is None:
-        raw = {}
+        raise ConfigError(f"{p}: the file is empty; a config is a YAML mapping of dx, case, "
+                          f"materials, time, output and terms (see configs/)")
     if not isinstance(raw, dict):
         raise ConfigError(f"{p}: the top level must be a mapping of keys (dx, case, time, ...)")
     return raw
@@ -333,7 +389,9 @@ def validate_config(raw: dict, registry: Registry, source: str = "config"):
 
 
 def load_config(path: str | Path | dict, overrides: list[str] | None = None, registry=None):
-    """Read, override and validate a config. ``path`` may also be a dict (already parsed).
+    """Read, override and validate a config. ``path`` may also be a dict (already parsed;
+    YAML text: ``load_config(hydrosph.config.yaml_load(text))``); ``overrides`` is a list of
+    ``dotted.key=value`` strings.
 
     Raises :class:`hydrosph.errors.ConfigError` with a message naming every bad field.
     """
@@ -346,6 +404,30 @@ def load_config(path: str | Path | dict, overrides: list[str] | None = None, reg
 
         raw, source = copy.deepcopy(path), "config"
     else:
-        raw, source = read_yaml(path), str(path)
+        raw, source = read_yaml(_config_path(path)), str(path)
     raw = apply_overrides(raw, overrides)
     return validate_config(raw, registry, source)
+
+
+def _config_path(path) -> Path:
+    """``path`` as a Path; refuses another type and YAML text given instead of a file name."""
+    if isinstance(path, bytes) or not isinstance(path, (str, Path)) and not hasattr(
+            path, "__fspath__"):
+        raise ConfigError(f"config: expected a path to a YAML file, a dict or a RunConfig, "
+                          f"got {type(path).__name__}")
+    text = str(path)
+    looks_like_yaml = "\n" in text or re.match(r"^\s*[A-Za-z_][\w.]*\s*:\s", text)
+    if isinstance(path, str) and looks_like_yaml and not _exists(text):
+        raise ConfigError(f"config: got YAML text ({text.strip()[:40]!r}...), not a file name; "
+                          f"load_config reads a file: pass the text parsed, "
+                          f"hydrosph.load_config(hydrosph.config.yaml_load(text))")
+    if not text.strip() or "\0" in text:
+        raise ConfigError(f"config: {text!r} is not a file name; give a YAML config file")
+    return Path(path)
+
+
+def _exists(text: str) -> bool:
+    try:
+        return Path(text).exists()
+    except (OSError, ValueError):
+        return False

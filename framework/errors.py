@@ -26,5 +26,10 @@ class InputError(HydrosphError):
     """Bad user-supplied input other than the config (particle arrays, output path, ...)."""
 
 
+class ResourceError(HydrosphError):
+    """The run would need more memory, disk or time steps than there are; the message gives the
+    estimate (:func:`hydrosph.preflight.preflight`) and the field to change."""
+
+
 class RunError(Exception):
     """The simulation failed while running (non-finite state, ...). CLI exit code 1."""

@@ -63,6 +63,12 @@ class Case:
     """A geometry generator: ``build(params, dx) -> hydrosph.CaseGeometry``.
 
     ``Params`` as for materials (``type: Literal["<type>"]``, the YAML ``case.type``).
+    Optionally ``estimate(params, dx) -> hydrosph.CaseEstimate``: the bodies ``build`` would
+    make (name, material, particle count, the fewest particles across) and the largest initial
+    speed, in closed form, without building anything; the preflight
+    (:func:`hydrosph.preflight.preflight`) and ``hydrosph validate`` use it to refuse a run
+    that cannot fit in memory or resolve a body before a single particle is made. A case
+    without it (or whose ``estimate`` returns None) is built to be counted.
     Optionally the data ``hydrosph compare`` checks a run against (:mod:`hydrosph.references`):
     ``reference_curves`` (:class:`~hydrosph.references.ReferenceCurve`), ``reference_targets``
     (:class:`~hydrosph.references.Targets`) and ``reference_folder`` (default: ``reference/``
@@ -77,6 +83,12 @@ class Case:
     @classmethod
     def build(cls, params, dx: float):
         raise NotImplementedError
+
+    @classmethod
+    def estimate(cls, params, dx: float):
+        """The :class:`hydrosph.CaseEstimate` of ``build(params, dx)``, or None (the default:
+        the preflight builds the geometry to count it). Must be cheap for any dx > 0."""
+        return None
 
 
 class Integrator:
@@ -161,6 +173,8 @@ def check_case(cls, plugin: str) -> None:
     _check_type("case", cls, plugin)
     _check_params("case", cls, plugin)
     _check_callable("case", cls, plugin, "build", 2)
+    if getattr(cls, "estimate", None) is not None:  # optional
+        _check_callable("case", cls, plugin, "estimate", 2)
 
 
 def check_integrator(cls, plugin: str) -> None:

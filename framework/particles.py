@@ -35,34 +35,47 @@ class Body:
     volume: float | np.ndarray | None = None
 
     def validated(self) -> "Body":
-        x = np.asarray(self.x, dtype=np.float64)
+        """A copy with every array checked and converted (float64, bool); raises
+        :class:`~hydrosph.errors.InputError` naming the body and the array."""
+        for what in ("name", "material"):
+            value = getattr(self, what)
+            if not isinstance(value, str) or not value:
+                raise InputError(f"Body.{what}: expected a non-empty string, got {value!r}")
+        x = self._array(self.x, "x")
         if x.ndim != 2 or x.shape[1] != 2 or x.shape[0] == 0:
             raise InputError(f"body '{self.name}': x must have shape (n, 2) with n > 0, got {x.shape}")
         n = x.shape[0]
-
-        def arr(value, shape, what, dtype=np.float64, default=0.0):
-            if value is None:
-                return np.full(shape, default, dtype=dtype)
-            a = np.asarray(value, dtype=dtype)
-            if a.shape != shape:
-                raise InputError(f"body '{self.name}': {what} must have shape {shape}, got {a.shape}")
-            return a
-
-        v = arr(self.v, (n, 2), "v")
-        fixed = arr(self.fixed, (n,), "fixed", dtype=bool, default=False)
+        v = self._array(self.v, "v", (n, 2))
+        fixed = self._array(self.fixed, "fixed", (n,), dtype=bool, default=False)
         for what, a in (("x", x), ("v", v)):
             if not np.all(np.isfinite(a)):
                 raise InputError(f"body '{self.name}': {what} contains NaN or inf")
-        rho = None if self.rho is None else arr(self.rho, (n,), "rho")
+        rho = None if self.rho is None else self._array(self.rho, "rho", (n,))
         volume = self.volume
         if volume is not None:
-            volume = np.asarray(volume, dtype=np.float64)
+            volume = self._array(volume, "volume")
             if volume.shape not in ((), (n,)) or not np.all(np.isfinite(volume)) or np.any(volume <= 0):
                 raise InputError(f"body '{self.name}': volume must be a positive number or an "
                                  f"array of shape ({n},) [m2]")
         if rho is not None and not np.all(rho > 0):
             raise InputError(f"body '{self.name}': rho must be positive")
         return Body(self.name, self.material, x, v, fixed, rho, volume)
+
+    def _array(self, value, what: str, shape=None, dtype=np.float64, default=0.0) -> np.ndarray:
+        """``value`` as an array of ``dtype`` (``default`` everywhere when None), of ``shape``."""
+        if value is None:
+            if shape is None:
+                raise InputError(f"body '{self.name}': {what} is required")
+            return np.full(shape, default, dtype=dtype)
+        try:
+            a = np.asarray(value, dtype=dtype)
+        except (TypeError, ValueError):
+            kind = "true/false values" if dtype is bool else "numbers"
+            raise InputError(f"body '{self.name}': {what} must be an array of {kind}, got "
+                             f"{type(value).__name__}") from None
+        if shape is not None and a.shape != shape:
+            raise InputError(f"body '{self.name}': {what} must have shape {shape}, got {a.shape}")
+        return a
 
     @property
     def n(self) -> int:
@@ -75,6 +88,41 @@ class ProbeRef:
 
     body: str
     index: int
+
+
+@dataclass(frozen=True)
+class BodyEstimate:
+    """One body as a case expects to build it, counted without building it.
+
+    Parameters
+    ----------
+    name : the body's name (as ``build`` names it).
+    material : name of its material under ``materials:``.
+    n : number of particles ``build`` makes at this dx.
+    across : particles across the body's thinnest part: its smallest size over dx (a gate's
+        thickness / dx, a ring's width / dx); below 1 when dx is coarser than the body. None:
+        not known (bodies given from Python); the preflight's thickness rule then does not
+        apply.
+    """
+
+    name: str
+    material: str
+    n: int
+    across: float | None = None
+
+
+@dataclass(frozen=True)
+class CaseEstimate:
+    """What :meth:`hydrosph.kinds.Case.estimate` returns: the bodies a case would build at a
+    dx and the largest initial particle speed [m s-1] (for the time-step limit)."""
+
+    bodies: tuple[BodyEstimate, ...]
+    speed_max: float = 0.0
+
+    @property
+    def n(self) -> int:
+        """Particles in all bodies."""
+        return sum(b.n for b in self.bodies)
 
 
 @dataclass

@@ -16,13 +16,15 @@ from .diagnostics import check_finite, check_speed
 from .errors import RunError
 from .output import OutputWriter, check_output_path
 from .particles import Body
+from .preflight import preflight
 from .progress import Progress
 from .simulation import Simulation
 
 
 def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         overwrite: bool = False, progress: bool | str | None = None, registry=None,
-        plugin_manager=None):
+        plugin_manager=None, *, unsafe_dt: bool = False, unsafe_dx: bool = False,
+        memory_budget: int | str | None = None):
     """Run a simulation and return its output as an ``xarray.Dataset``.
 
     Parameters
@@ -36,6 +38,10 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     registry, plugin_manager : from :func:`hydrosph.pluginmanager.make_plugin_manager` /
         ``build_registry`` (default: built-ins + installed entry points); observer hooks of the
         plugin manager's plugins are called.
+    unsafe_dt, unsafe_dx, memory_budget : passed to :func:`hydrosph.preflight.preflight`, which
+        checks everything before any particle is built: a fixed dt above the stability limit
+        and a body under 3 particles across are refused unless allowed here; the memory budget
+        (bytes, or e.g. ``"8G"``) defaults to the memory available.
     """
     from . import __version__
 
@@ -47,6 +53,8 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         from .config import load_config
 
         config = load_config(config, registry=registry)
+    preflight(config, registry, bodies, out, overwrite=overwrite, unsafe_dt=unsafe_dt,
+              unsafe_dx=unsafe_dx, memory_budget=memory_budget)
     path, tmpdir = _output_path(out, overwrite)
     sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
     _warn_if_dt_unstable(sim)

@@ -18,11 +18,11 @@ import numpy as np
 from . import jit
 from .bodies import build_geometry, build_particles
 from .diagnostics import Diagnostics
-from .errors import ConfigError
 from .fields import WALL
 from .neighbours import NeighbourList
 from .particles import Body
 from .passes import compile_plan
+from .preflight import check_output_fields
 from .scheduler import build_plan
 from .selection import Selection
 from .terms import REFRESHED, PlanContext
@@ -102,13 +102,7 @@ class Simulation:
         return self.particles.bodies
 
     def _check_output_fields(self) -> None:
-        produced = self.plan.produced()
-        for name in self.config.output.fields:
-            spec = self.registry.fields[name]
-            if spec.role != "state" and name not in produced:
-                raise ConfigError(f"output.fields: no enabled term produces '{name}' "
-                                  f"({spec.long_name}); enable the term that does or remove "
-                                  f"it from output.fields")
+        check_output_fields(self.config, self.registry, self.plan)
 
     def _update_rows(self) -> None:
         """Rows of clamped and of wall particles (they change when the store is reordered)."""

@@ -10,8 +10,9 @@ from hydrosph.cli import main
 
 ROOT = Path(__file__).parent.parent
 RINGS = str(ROOT / "configs" / "rubber_rings.yaml")
+#: 2.5 particles across each ring: coarse on purpose (fast), hence --unsafe-dx
 TINY = ["--set", "dx=0.004", "--set", "time.t_end=2e-6", "--set", "time.dt=5e-7",
-        "--set", "output.every=1e-6"]
+        "--set", "output.every=1e-6", "--unsafe-dx"]
 
 
 def test_validate_ok(capsys):
@@ -70,8 +71,10 @@ def test_missing_output_folder_exit_2(tmp_path, capsys):
 
 def test_unstable_run_exit_1_and_keeps_partial_file(tmp_path, capsys):
     out = tmp_path / "blowup.nc"
+    # 40 x the stability limit and 2.5 particles across, on purpose: it must blow up
     rc = main(["run", RINGS, "-o", str(out), "-q", "--set", "dx=0.004", "--set", "time.dt=2e-4",
-               "--set", "time.t_end=2e-2", "--set", "output.every=2e-4"])
+               "--set", "time.t_end=2e-2", "--set", "output.every=2e-4", "--unsafe-dt",
+               "--unsafe-dx"])
     assert rc == 1
     assert "unstable" in capsys.readouterr().err
     import xarray as xr

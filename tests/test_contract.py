@@ -158,10 +158,10 @@ def test_plan_compiles_and_reports_a_compile_error_with_exit_2(monkeypatch, caps
     import yaml
 
     path.write_text(yaml.safe_dump(cfg))
-    assert main(["plan", str(path), "--set", "dx=0.004"]) == 2
+    assert main(["plan", str(path), "--set", "dx=0.004", "--unsafe-dx"]) == 2
     err = capsys.readouterr().err
     assert "term 'too_many'" in err and "returns 3 value(s)" in err
-    assert main(["plan", str(path), "--set", "dx=0.004", "--no-compile"]) == 0
+    assert main(["plan", str(path), "--set", "dx=0.004", "--unsafe-dx", "--no-compile"]) == 0
     assert "not compiled" in capsys.readouterr().out
 
 

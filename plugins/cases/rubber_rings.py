@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from hydrosph.particles import Body, CaseGeometry, ProbeRef
+from hydrosph.particles import Body, BodyEstimate, CaseEstimate, CaseGeometry, ProbeRef
 from hydrosph.kinds import Case
 from hydrosph.params import Params
 from hydrosph.pluginmanager import hookimpl
@@ -48,6 +48,27 @@ def ring_lattice(inner: float, outer: float, dx: float) -> np.ndarray:
     return np.column_stack([X[keep], Y[keep]])
 
 
+#: above this many lattice rows the ring is counted from its area (relative error ~ dx / width)
+_MAX_COUNTED_ROWS = 2_000_000
+
+
+def ring_count(inner: float, outer: float, dx: float) -> int:
+    """The number of sites :func:`ring_lattice` keeps, counted row by row without building the
+    lattice: exact (the same tolerance of 1e-9 dx at both radii) up to 4e6 rows, then the
+    annulus area over dx^2."""
+    k = int(np.ceil(outer / dx)) + 1
+    if k > _MAX_COUNTED_ROWS:
+        return int(round(np.pi * (outer ** 2 - inner ** 2) / dx ** 2))
+    i2 = np.arange(-k, k + 1, dtype=np.float64) ** 2
+
+    def inside(radius: float) -> int:  # sites with i^2 + j^2 < (radius/dx - 1e-9)^2
+        q = (radius / dx - 1e-9) ** 2 - i2
+        half = np.ceil(np.sqrt(np.maximum(q, 0.0))) - 1  # largest |j| with j^2 < q
+        return int(np.where(q > 0, 2 * half + 1, 0).sum())
+
+    return inside(outer) - (inside(inner) if inner - 1e-9 * dx > 0 else 0)
+
+
 class RubberRings(Case):
     """Two rubber rings colliding head-on (paper Fig 2-4)."""
 
@@ -69,6 +90,14 @@ class RubberRings(Case):
         b_local = np.flatnonzero(on_axis)[np.argmin(local[on_axis, 0])]
         probes = {"A": ProbeRef("ring_left", int(a_local)), "B": ProbeRef("ring_right", int(b_local))}
         return CaseGeometry(bodies=bodies, probes=probes)
+
+    @staticmethod
+    def estimate(params: RubberRingsParams, dx: float) -> CaseEstimate:
+        """Both rings' lattice counts (:func:`ring_count`); across: (outer - inner) / dx."""
+        n = ring_count(params.inner_radius, params.outer_radius, dx)
+        across = (params.outer_radius - params.inner_radius) / dx
+        return CaseEstimate(tuple(BodyEstimate(name, params.material, n, across)
+                                  for name in ("ring_left", "ring_right")), params.speed)
 
 
 @hookimpl

@@ -24,33 +24,78 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from hydrosph.particles import Body, CaseGeometry, ProbeRef
+from hydrosph.particles import Body, BodyEstimate, CaseEstimate, CaseGeometry, ProbeRef
 from hydrosph.kinds import Case
 from hydrosph.params import Params
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.references import ReferenceCurve, Targets
 
 
+def block_shape(x0: float, x1: float, y0: float, y1: float, dx: float) -> tuple[int, int]:
+    """Columns and rows of :func:`block` (at least one each): round(width/dx), round(height/dx)."""
+    return max(1, int(round((x1 - x0) / dx))), max(1, int(round((y1 - y0) / dx)))
+
+
 def block(x0: float, x1: float, y0: float, y1: float, dx: float) -> np.ndarray:
     """Cell-centred lattice filling [x0, x1] x [y0, y1]: round(width/dx) x round(height/dx)."""
-    nx = max(1, int(round((x1 - x0) / dx)))
-    ny = max(1, int(round((y1 - y0) / dx)))
+    nx, ny = block_shape(x0, x1, y0, y1, dx)
     X, Y = np.meshgrid(x0 + (np.arange(nx) + 0.5) * dx, y0 + (np.arange(ny) + 0.5) * dx,
                        indexing="xy")
     return np.column_stack([X.ravel(), Y.ravel()])
+
+
+def block_count(x0: float, x1: float, y0: float, y1: float, dx: float) -> int:
+    """The number of particles of :func:`block`, without building it."""
+    nx, ny = block_shape(x0, x1, y0, y1, dx)
+    return nx * ny
+
+
+def across(dx: float, *sizes: float) -> float:
+    """Particles across a body of these widths and heights: its smallest size over dx (below
+    1 when dx is coarser than the body; :func:`block` would still make one row)."""
+    return min(sizes) / dx
+
+
+def _wall_rects(width: float, height: float, dx: float, layers: int, right: bool = True,
+                floor_to: float | None = None) -> list[tuple[float, float, float, float]]:
+    """The rectangles of :func:`tank_walls`: the floor first, then the left and right walls."""
+    t = layers * dx
+    floor_end = width if floor_to is None else floor_to
+    rects = [(-t, floor_end + (t if right else 0.0), -t, 0.0), (-t, 0.0, 0.0, height)]
+    if right:
+        rects.append((floor_end, floor_end + t, 0.0, height))
+    return rects
 
 
 def tank_walls(width: float, height: float, dx: float, layers: int, right: bool = True,
                floor_to: float | None = None) -> np.ndarray:
     """Wall particles of an open tank: floor under [-L, floor_to + L(right)], left wall and
     (optionally) right wall up to ``height``; L = layers * dx."""
-    t = layers * dx
-    floor_end = width if floor_to is None else floor_to
-    parts = [block(-t, floor_end + (t if right else 0.0), -t, 0.0, dx),
-             block(-t, 0.0, 0.0, height, dx)]
-    if right:
-        parts.append(block(floor_end, floor_end + t, 0.0, height, dx))
-    return np.concatenate(parts)
+    return np.concatenate([block(*r, dx) for r in _wall_rects(width, height, dx, layers,
+                                                                right, floor_to)])
+
+
+def tank_walls_count(width: float, height: float, dx: float, layers: int, right: bool = True,
+                     floor_to: float | None = None) -> int:
+    """The number of particles of :func:`tank_walls`, without building them."""
+    return sum(block_count(*r, dx) for r in _wall_rects(width, height, dx, layers, right,
+                                                          floor_to))
+
+
+def _columns_between(x0: float, nx: int, dx: float, a: float, b: float) -> int:
+    """How many of a block's column centres x0 + (i + 0.5) dx (0 <= i < nx) lie in (a, b),
+    evaluated with the same floating-point expression as :func:`block`."""
+    def first(v: float, strict: bool) -> int:  # smallest i whose centre is > v (>= v)
+        i = int(np.clip(np.floor((v - x0) / dx - 0.5), 0, nx))
+        above = (lambda k: x0 + (k + 0.5) * dx > v) if strict else \
+            (lambda k: x0 + (k + 0.5) * dx >= v)
+        while i > 0 and above(i - 1):
+            i -= 1
+        while i < nx and not above(i):
+            i += 1
+        return i
+
+    return max(0, first(b, False) - first(a, True))
 
 
 class _TankBase(Params):
@@ -64,6 +109,13 @@ def _water_wall_bodies(p, water: np.ndarray, walls: np.ndarray) -> list[Body]:
     """The fluid body ``water`` (at rest, rho = rho0) and the fixed body ``walls``."""
     return [Body("water", p.fluid, water),
             Body("walls", p.wall, walls, fixed=np.ones(len(walls), dtype=bool))]
+
+
+def _water_wall_estimates(p, water: int, water_across: int, walls: int) -> list[BodyEstimate]:
+    """The estimates of the bodies of :func:`_water_wall_bodies` (walls: ``wall_layers``
+    across)."""
+    return [BodyEstimate("water", p.fluid, water, water_across),
+            BodyEstimate("walls", p.wall, walls, p.wall_layers)]
 
 
 class HydrostaticTankParams(_TankBase):
@@ -86,6 +138,13 @@ class HydrostaticTank(Case):
         bodies = _water_wall_bodies(p, water, walls)
         return CaseGeometry(bodies=bodies, gauges={"centre": 0.5 * p.width},
                             hydrostatic={"water": p.depth})
+
+    @staticmethod
+    def estimate(p: HydrostaticTankParams, dx: float) -> CaseEstimate:
+        """Exact counts (the same block sizes as :meth:`build`)."""
+        return CaseEstimate(tuple(_water_wall_estimates(
+            p, block_count(0.0, p.width, 0.0, p.depth, dx), across(dx, p.width, p.depth),
+            tank_walls_count(p.width, p.height, dx, p.wall_layers))))
 
 
 class DamBreakParams(_TankBase):
@@ -115,6 +174,14 @@ class DamBreak(Case):
         return CaseGeometry(bodies=_water_wall_bodies(p, water, walls),
                             gauges={"left": dx, "middle": 0.5 * p.tank_width},
                             hydrostatic={"water": p.water_height})
+
+    @staticmethod
+    def estimate(p: DamBreakParams, dx: float) -> CaseEstimate:
+        """Exact counts (the same block sizes as :meth:`build`)."""
+        return CaseEstimate(tuple(_water_wall_estimates(
+            p, block_count(0.0, p.water_width, 0.0, p.water_height, dx),
+            across(dx, p.water_width, p.water_height),
+            tank_walls_count(p.tank_width, p.tank_height, dx, p.wall_layers))))
 
 
 def _gate_tip_curves(comp: str) -> tuple[ReferenceCurve, ...]:
@@ -175,29 +242,47 @@ class ElasticGate(Case):
     reference_targets = Targets(peak=0.10, t_peak=0.02)
 
     @staticmethod
-    def build(p: ElasticGateParams, dx: float) -> CaseGeometry:
+    def layout(p: ElasticGateParams, dx: float) -> dict:
+        """The rectangles (x0, x1, y0, y1) of the water, the gate (its clamp included) and the
+        walls, and the top of the gate's free length, as :meth:`build` fills them."""
         x_gate = p.water_width
-        water = block(0.0, x_gate, 0.0, p.water_height, dx)
-        nthick = max(1, int(round(p.gate_thickness / dx)))
-        thick = nthick * dx
-        nfree = max(1, int(round(p.gate_height / dx)))
-        free_top = nfree * dx
-        gate = block(x_gate, x_gate + thick, 0.0, free_top + p.clamp_rows * dx, dx)
-        fixed = gate[:, 1] > free_top
+        thick = max(1, int(round(p.gate_thickness / dx))) * dx
+        free_top = max(1, int(round(p.gate_height / dx))) * dx
         top = free_top + p.clamp_rows * dx
         wall_thick = max(thick, p.wall_layers * dx)
-        walls = np.concatenate([
-            tank_walls(x_gate, p.tank_height, dx, p.wall_layers, right=False,
-                       floor_to=x_gate + thick + p.outlet_length),
-            block(x_gate, x_gate + wall_thick, top, p.tank_height, dx),
-        ])
+        walls = _wall_rects(x_gate, p.tank_height, dx, p.wall_layers, right=False,
+                            floor_to=x_gate + thick + p.outlet_length)
+        walls.append((x_gate, x_gate + wall_thick, top, p.tank_height))
+        return {"water": (0.0, x_gate, 0.0, p.water_height), "gate": (x_gate, x_gate + thick,
+                0.0, top), "walls": walls, "free_top": free_top, "thick": thick}
+
+    @staticmethod
+    def build(p: ElasticGateParams, dx: float) -> CaseGeometry:
+        lay = ElasticGate.layout(p, dx)
+        water = block(*lay["water"], dx)
+        gate = block(*lay["gate"], dx)
+        fixed = gate[:, 1] > lay["free_top"]
+        walls = np.concatenate([block(*r, dx) for r in lay["walls"]])
         bodies = _water_wall_bodies(p, water, walls)
         bodies.append(Body("gate", p.solid, gate, fixed=fixed))
         tip = np.flatnonzero(~fixed)
         bottom = tip[np.abs(gate[tip, 1] - gate[tip, 1].min()) < 0.5 * dx]
-        k = int(bottom[np.argmin(np.abs(gate[bottom, 0] - (x_gate + 0.5 * thick)))])
+        centre = p.water_width + 0.5 * lay["thick"]
+        k = int(bottom[np.argmin(np.abs(gate[bottom, 0] - centre))])
         return CaseGeometry(bodies=bodies, probes={"gate_tip": ProbeRef("gate", k)},
                             gauges={"tank": p.gauge_x}, hydrostatic={"water": p.water_height})
+
+    @staticmethod
+    def estimate(p: ElasticGateParams, dx: float) -> CaseEstimate:
+        """Exact counts (the rectangles of :meth:`layout`); the gate's across: its thickness
+        (or free length) over dx."""
+        lay = ElasticGate.layout(p, dx)
+        bodies = _water_wall_estimates(
+            p, block_count(*lay["water"], dx), across(dx, p.water_width, p.water_height),
+            sum(block_count(*r, dx) for r in lay["walls"]))
+        bodies.append(BodyEstimate("gate", p.solid, block_count(*lay["gate"], dx),
+                                   across(dx, p.gate_thickness, p.gate_height)))
+        return CaseEstimate(tuple(bodies))
 
 
 class ElasticPlateParams(_TankBase):
@@ -247,15 +332,24 @@ class ElasticPlate(Case):
     reference_targets = Targets(peak=0.10, onset=0.01)
 
     @staticmethod
-    def build(p: ElasticPlateParams, dx: float) -> CaseGeometry:
-        water = block(0.0, p.water_width, 0.0, p.water_height, dx)
+    def layout(p: ElasticPlateParams, dx: float) -> dict:
+        """The rectangles (x0, x1, y0, y1) of the water, the plate (its clamp below the floor
+        included) and the tank walls (before the plate's clamp is cut out of the floor)."""
         nthick = max(1, int(round(p.plate_thickness / dx)))
         x0 = p.plate_centre - 0.5 * nthick * dx
         x1 = x0 + nthick * dx
-        clamp = p.wall_layers * dx
-        plate = block(x0, x1, -clamp, p.plate_height, dx)
+        return {"water": (0.0, p.water_width, 0.0, p.water_height),
+                "plate": (x0, x1, -p.wall_layers * dx, p.plate_height),
+                "walls": _wall_rects(p.tank_width, p.tank_height, dx, p.wall_layers)}
+
+    @staticmethod
+    def build(p: ElasticPlateParams, dx: float) -> CaseGeometry:
+        lay = ElasticPlate.layout(p, dx)
+        water = block(*lay["water"], dx)
+        plate = block(*lay["plate"], dx)
         fixed = plate[:, 1] < 0.0
-        walls = tank_walls(p.tank_width, p.tank_height, dx, p.wall_layers)
+        walls = np.concatenate([block(*r, dx) for r in lay["walls"]])
+        x0, x1 = lay["plate"][:2]
         inside = (walls[:, 0] > x0) & (walls[:, 0] < x1) & (walls[:, 1] < 0.0)
         walls = walls[~inside]
         bodies = _water_wall_bodies(p, water, walls)
@@ -264,6 +358,21 @@ class ElasticPlate(Case):
         k = int(top[np.argmin(np.abs(plate[top, 0] - p.plate_centre))])
         return CaseGeometry(bodies=bodies, probes={"plate_tip": ProbeRef("plate", k)},
                             gauges={"column": p.gauge_x}, hydrostatic={"water": p.water_height})
+
+    @staticmethod
+    def estimate(p: ElasticPlateParams, dx: float) -> CaseEstimate:
+        """Exact counts (the rectangles of :meth:`layout`, less the floor columns under the
+        plate); the plate's across: its thickness (or height) over dx."""
+        lay = ElasticPlate.layout(p, dx)
+        floor = lay["walls"][0]           # the only wall rectangle below y = 0
+        nx, ny = block_shape(*floor, dx)
+        cut = ny * _columns_between(floor[0], nx, dx, *lay["plate"][:2])
+        walls = sum(block_count(*r, dx) for r in lay["walls"]) - cut
+        bodies = _water_wall_estimates(
+            p, block_count(*lay["water"], dx), across(dx, p.water_width, p.water_height), walls)
+        bodies.append(BodyEstimate("plate", p.solid, block_count(*lay["plate"], dx),
+                                   across(dx, p.plate_thickness, p.plate_height)))
+        return CaseEstimate(tuple(bodies))
 
 
 @hookimpl

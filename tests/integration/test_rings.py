@@ -107,11 +107,11 @@ def test_every_term_can_be_toggled_off(term, expected, tmp_path):
     assert sorted(TOGGLES) == sorted(cfg.listed_terms())     # every term of the config listed
     if expected != "runs":
         with pytest.raises(hydrosph.PlanError) as e:
-            hydrosph.run(cfg, out=tmp_path / "t.nc")
+            hydrosph.run(cfg, out=tmp_path / "t.nc", unsafe_dx=True)
         assert expected in str(e.value) and f"disable terms." in str(e.value)
         assert not (tmp_path / "t.nc").exists()
         return
-    ds = hydrosph.run(cfg, out=tmp_path / "t.nc")
+    ds = hydrosph.run(cfg, out=tmp_path / "t.nc", unsafe_dx=True)  # 2.5 across: coarse, fast
     assert term not in ds.attrs["terms"].split(", ")
     assert np.isfinite(ds.position.values).all()
     ds.close()

@@ -90,7 +90,7 @@ def gate(tmp_path_factory):
     out = tmp_path_factory.mktemp("gate") / "gate.nc"
     cfg = hydrosph.load_config(ROOT / "configs/elastic_gate.yaml", overrides=[
         "dx=0.0025", "time.t_end=0.06", "output.every=0.02", "output.probe_every=0.002"])
-    ds = hydrosph.run(cfg, out=out, progress=False)
+    ds = hydrosph.run(cfg, out=out, progress=False, unsafe_dx=True)  # gate 2 particles thick
     yield ds
     ds.close()
 
