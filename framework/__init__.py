@@ -23,18 +23,18 @@ _os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
 from .config import load_config  # noqa: E402
 from .errors import (ConfigError, HydrosphError, InputError, PlanError, PluginError,  # noqa: E402
-                     RunError, RunInterrupted)
+                     ResourceError, RunError, RunInterrupted)
 from .kinds import Case, Integrator, Kernel, Material  # noqa: E402
 from .params import Params  # noqa: E402
-from .particles import Body, CaseGeometry, ProbeRef  # noqa: E402
+from .particles import Body, BodyEstimate, CaseEstimate, CaseGeometry, ProbeRef  # noqa: E402
 from .pluginmanager import hookimpl  # noqa: E402
 from .output import open_run  # noqa: E402
 from .runner import run  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 
 __all__ = [
-    "Body", "Case", "CaseGeometry", "ConfigError", "HydrosphError", "InputError", "Integrator",
-    "Kernel", "Material", "Params", "PlanError", "PluginError", "ProbeRef", "RunError",
-    "RunInterrupted", "open_run",
-    "Simulation", "hookimpl", "load_config", "run", "__version__",
+    "Body", "BodyEstimate", "Case", "CaseEstimate", "CaseGeometry", "ConfigError",
+    "HydrosphError", "InputError", "Integrator", "Kernel", "Material", "Params", "PlanError",
+    "PluginError", "ProbeRef", "ResourceError", "RunError", "RunInterrupted", "Simulation",
+    "hookimpl", "load_config", "open_run", "run", "__version__",
 ]

@@ -31,17 +31,6 @@ from .errors import InputError
 from .fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
 
 
-def check_output_path(path: Path, overwrite: bool) -> None:
-    """Refuse, before anything runs, to clobber results or write where we cannot."""
-    if path.exists() and not overwrite:
-        raise InputError(f"output file {path} already exists; choose another -o path or pass "
-                         f"--overwrite (overwrite=True) to replace it")
-    if path.exists() and path.is_dir():
-        raise InputError(f"output path {path} is a directory; give a file name ending in .nc")
-    if not path.parent.exists():
-        raise InputError(f"output folder {path.parent} does not exist; create it first")
-
-
 def open_run(path: str | Path, load: bool = False):
     """Open a run's output as an ``xarray.Dataset``: a finished ``OUT``, or the ``OUT.partial`` of
     a run that is going on, was interrupted or failed - trimmed to the frames and probe samples

@@ -40,17 +40,6 @@ class RunFiles:
         return self.out.with_name(self.out.name + ".lock")
 
 
-def check_folder(files: RunFiles) -> None:
-    """The output's folder exists and is writable, and the path is not a folder."""
-    out = files.out
-    if out.is_dir():
-        raise InputError(f"output path {out} is a directory; give a file name ending in .nc")
-    if not out.parent.is_dir():
-        raise InputError(f"output folder {out.parent} does not exist; create it first")
-    if not os.access(out.parent, os.W_OK | os.X_OK):
-        raise InputError(f"output folder {out.parent} is not writable; choose another -o path")
-
-
 def check_start(files: RunFiles, overwrite: bool, resume: bool) -> Path | None:
     """What a run may start from: None (a new run), or the output to resume (``OUT.partial``,
     or a completed ``OUT`` whose ``time.t_end`` is extended). Refuses, naming the way out, to

@@ -22,9 +22,9 @@ from .errors import InputError, RunError, RunInterrupted
 from .output import OutputWriter, frame_bytes
 from .particles import Body
 from .pluginmanager import plugin_name
+from .preflight import preflight
 from .progress import Progress
-from .runfiles import (RunFiles, RunLock, check_folder, check_space, check_start, copy_frames,
-                       write_error)
+from .runfiles import RunFiles, RunLock, check_space, check_start, copy_frames, write_error
 from .schedule import Schedule
 from .simulation import Simulation
 
@@ -35,7 +35,8 @@ PROBE_FLUSH_S = 10.0
 
 def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         overwrite: bool = False, progress: bool | str | None = None, registry=None,
-        plugin_manager=None, resume: bool = False):
+        plugin_manager=None, resume: bool = False, *, unsafe_dt: bool = False,
+        unsafe_dx: bool = False, memory_budget: int | str | None = None):
     """Run a simulation and return its output as an ``xarray.Dataset``.
 
     Parameters
@@ -52,6 +53,10 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     resume : continue the run in ``out.partial`` (or extend a completed ``out`` to a later
         ``time.t_end``) from its last checkpoint; the result is bit-identical to a run that
         was never interrupted.
+    unsafe_dt, unsafe_dx, memory_budget : passed to :func:`hydrosph.preflight.preflight`, which
+        checks everything before any particle is built: a fixed dt above the stability limit
+        and a body under 3 particles across are refused unless allowed here; the memory budget
+        (bytes, or e.g. ``"8G"``) defaults to the memory available.
 
     Raises :class:`~hydrosph.errors.RunInterrupted` when a signal stopped the run (the frame
     and checkpoint of that moment are written; continue with ``resume=True``).
@@ -64,16 +69,17 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         from .config import load_config
 
         config = load_config(config, registry=registry)
+    if resume and out is None:
+        raise InputError("resume=True needs the output path of the run to continue (out=)")
+    preflight(config, registry, bodies, out, overwrite=overwrite or resume, unsafe_dt=unsafe_dt,
+              unsafe_dx=unsafe_dx, memory_budget=memory_budget)
     if out is None:
-        if resume:
-            raise InputError("resume=True needs the output path of the run to continue (out=)")
         with tempfile.TemporaryDirectory(prefix="hydrosph-") as tmp:
             path = Path(tmp) / "run.nc"
             wall = _run(config, RunFiles(path), None, bodies, progress, registry, plugin_manager,
                         checkpoints=False)
             return _result(path, wall, load=True)
     files = RunFiles(Path(out))
-    check_folder(files)
     with RunLock(files):
         source = check_start(files, overwrite, resume)
         wall = _run(config, files, source, bodies, progress, registry, plugin_manager)
