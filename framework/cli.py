@@ -160,6 +160,46 @@ def cmd_schema(args) -> int:
     return EXIT_OK
 
 
+def cmd_export(args) -> int:
+    from .export import export_vtk
+    from .postprocess import progress_printer
+
+    res = export_vtk(args.run, args.vtk, every=args.every, overwrite=args.overwrite,
+                     progress=None if args.quiet else progress_printer("export"))
+    if not args.quiet:
+        print(f"wrote {res['files']} VTK files to {args.vtk}: open {res['frames']} in ParaView"
+              + (f" (probes: {res['probes']})" if res["probes"] else "")
+              + f"; label ids: {res['labels']}")
+    return EXIT_OK
+
+
+def cmd_plot(args) -> int:
+    from .snapshots import animate, snapshots
+
+    common = dict(field=args.field, fluid=args.fluid, vrange=args.range,
+                  overwrite=args.overwrite, box=args.extent)
+    if args.animate:
+        from .postprocess import progress_printer
+
+        files = [animate(args.run, args.output, fmt=args.animate, fps=args.fps,
+                         dpi=args.dpi or 100, **common,
+                         progress=None if args.quiet else progress_printer("animate"))]
+    else:
+        files = snapshots(args.run, args.output, times=args.times, grid=args.grid,
+                          dpi=args.dpi or 150, **common)
+    if not args.quiet:
+        print("wrote " + ", ".join(str(f) for f in files))
+    return EXIT_OK
+
+
+def cmd_status(args) -> int:
+    from .runstatus import format_status, run_status
+
+    info = run_status(args.run)
+    print(json.dumps(info, indent=1) if args.json else format_status(info))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -203,7 +243,52 @@ def build_parser() -> argparse.ArgumentParser:
                     help="list the field catalogue instead (what output.fields can name)")
     pg.set_defaults(func=cmd_plugins)
     sub.add_parser("schema", help="print the config JSON schema").set_defaults(func=cmd_schema)
+    _add_post_parsers(sub)
     return p
+
+
+def _add_post_parsers(sub) -> None:
+    """``export``, ``plot`` and ``status``: read a run's output (finished or .partial)."""
+    e = sub.add_parser("export", help="write a run as VTK files for ParaView: one .vtu per frame "
+                       "(meshio) and a .pvd time series")
+    e.add_argument("run", help="netCDF output of `hydrosph run` (OUT.nc or OUT.nc.partial)")
+    e.add_argument("--vtk", metavar="DIR", required=True, help="folder for the files (created; "
+                   "refused when not empty unless --overwrite)")
+    e.add_argument("--every", type=int, default=1, metavar="N", help="every Nth frame (default 1)")
+    e.add_argument("--overwrite", action="store_true", help="write into a non-empty folder "
+                   "(files of an earlier export there are replaced)")
+    e.add_argument("-q", "--quiet", action="store_true", help="no progress or summary line")
+    e.set_defaults(func=cmd_export)
+    pt = sub.add_parser("plot", help="snapshots of a run coloured by a field (PNG), or an "
+                        "animation of all frames (GIF/MP4); needs matplotlib")
+    pt.add_argument("run", help="netCDF output of `hydrosph run` (OUT.nc or OUT.nc.partial)")
+    pt.add_argument("-o", "--output", metavar="DIR", required=True, help="folder for the pictures")
+    pt.add_argument("--field", default="pressure", choices=("pressure", "von_mises", "speed",
+                    "density", "body"), help="colour by (default pressure; von_mises colours "
+                    "the solids, the fluid by --fluid)")
+    pt.add_argument("--times", type=float, nargs="+", metavar="T", help="simulated times [s]; "
+                    "the nearest frames are drawn (default: 6 evenly spread)")
+    pt.add_argument("--grid", action="store_true", help="all times in one figure")
+    pt.add_argument("--animate", nargs="?", const="gif", choices=("gif", "mp4"),
+                    help="write an animation of all frames instead (gif, default; mp4 needs "
+                    "ffmpeg)")
+    pt.add_argument("--fluid", default="pressure", choices=("pressure", "speed", "none"),
+                    help="colour of the fluid with --field von_mises (default pressure)")
+    pt.add_argument("--range", type=float, nargs=2, metavar=("LO", "HI"),
+                    help="fixed colour range of the field, in its units")
+    pt.add_argument("--extent", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"),
+                    help="the region drawn [m] (default: all particles but the walls, 4 dx "
+                    "around)")
+    pt.add_argument("--fps", type=int, default=10, help="animation frames per second (10)")
+    pt.add_argument("--dpi", type=int, help="resolution (default 150; animations 100)")
+    pt.add_argument("--overwrite", action="store_true", help="replace existing picture files")
+    pt.add_argument("-q", "--quiet", action="store_true", help="no progress or summary line")
+    pt.set_defaults(func=cmd_plot)
+    st = sub.add_parser("status", help="where a run is: status, simulated time, frames, probe "
+                        "samples, last update, wall time (also while it runs)")
+    st.add_argument("run", help="OUT.nc or OUT.nc.partial")
+    st.add_argument("--json", action="store_true", help="print the report as JSON")
+    st.set_defaults(func=cmd_status)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,110 @@
+"""Where a run is: ``hydrosph status OUT[.partial]``.
+
+Reads the output with :func:`hydrosph.output.open_run` (so a running, interrupted or failed
+run's ``OUT.partial`` works as well as a finished ``OUT``, and only completely written frames
+and probe samples count) and reports the ``status`` attribute, the simulated time of the last
+frame against ``time.t_end`` of the stored config, the frames and probe samples written, the
+particles, the last wall-clock update (a variable ``last_update``, Unix time, when the file has
+one, else the file's modification time) and the wall time (attribute ``wall_time_s``) when
+recorded.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+
+def _last(ds, name: str) -> float | None:
+    """The last value of a coordinate/variable, None when it is absent or empty."""
+    if name not in ds.variables or ds[name].size == 0:
+        return None
+    return float(np.ravel(ds[name].values)[-1])
+
+
+def run_status(path: str | Path) -> dict:
+    """The state of a run's output as a dict (the keys :func:`format_status` prints).
+
+    Parameters
+    ----------
+    path : path
+        ``OUT`` or ``OUT.partial`` (``OUT`` is looked for as ``OUT.partial`` too).
+
+    Returns
+    -------
+    dict
+        ``path`` (the file read), ``status``, ``title``, ``t_last`` (simulated time of the last
+        frame [s], None without frames), ``t_end`` [s], ``fraction`` (t_last / t_end),
+        ``frames``, ``probe_samples``, ``t_probe`` (time of the last probe sample),
+        ``particles``, ``last_update`` (Unix time), ``last_update_from`` (``"last_update"``
+        or ``"mtime"``), ``wall_time_s`` (None when not recorded), ``steps``.
+
+    Raises
+    ------
+    InputError
+        The file is missing or not a hydrosph output.
+    """
+    import yaml
+
+    from .output import open_run
+
+    ds = open_run(path)
+    try:
+        source = Path(ds.encoding.get("source") or path)
+        cfg = yaml.safe_load(ds.attrs["config"]) or {}
+        t_end = (cfg.get("time") or {}).get("t_end")
+        t_last = _last(ds, "time")
+        update = _last(ds, "last_update")
+        wall = ds.attrs.get("wall_time_s")
+        return {
+            "path": str(source), "status": str(ds.attrs.get("status", "unknown")),
+            "title": str(ds.attrs.get("title", "")), "t_last": t_last,
+            "t_end": float(t_end) if t_end is not None else None,
+            "fraction": (t_last / float(t_end)) if t_last is not None and t_end else None,
+            "frames": int(ds.sizes.get("time", 0)),
+            "probe_samples": int(ds.sizes.get("probe_time", 0)),
+            "t_probe": _last(ds, "probe_time"), "particles": int(ds.sizes.get("particle", 0)),
+            "last_update": update if update is not None else os.path.getmtime(source),
+            "last_update_from": "last_update" if update is not None else "mtime",
+            "wall_time_s": float(wall) if wall is not None else None,
+            "steps": int(ds.attrs["steps"]) if "steps" in ds.attrs else None,
+        }
+    finally:
+        ds.close()
+
+
+def _ago(seconds: float) -> str:
+    seconds = max(seconds, 0.0)
+    for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
+        if seconds >= size:
+            return f"{seconds / size:.1f} {unit} ago"
+    return f"{seconds:.0f} s ago"
+
+
+def format_status(info: dict, now: float | None = None) -> str:
+    """The report of :func:`run_status` as lines of text."""
+    now = _time.time() if now is None else now
+    t = "no frame yet" if info["t_last"] is None else f"{info['t_last']:.6g} s"
+    end = f" of {info['t_end']:.6g} s" if info["t_end"] is not None else ""
+    pct = f" ({100 * info['fraction']:.1f} %)" if info["fraction"] is not None else ""
+    probes = f"{info['probe_samples']}" + (f" (last at t = {info['t_probe']:.6g} s)"
+                                           if info["t_probe"] is not None else "")
+    stamp = _dt.datetime.fromtimestamp(info["last_update"]).astimezone()
+    source = "" if info["last_update_from"] == "last_update" else " (file modification time)"
+    if info["wall_time_s"] is not None:
+        wall = f"{info['wall_time_s']:.1f} s" + (f", {info['steps']} steps"
+                                                   if info["steps"] is not None else "")
+    else:
+        wall = "not recorded (written when the run stops)"
+    rows = [("status", info["status"]), ("simulated time", t + end + pct),
+            ("frames", str(info["frames"])), ("probe samples", probes),
+            ("particles", str(info["particles"])),
+            ("last update", f"{stamp:%Y-%m-%d %H:%M:%S %Z}, {_ago(now - info['last_update'])}"
+                            f"{source}"),
+            ("wall time", wall)]
+    head = f"{info['path']}" + (f": {info['title']}" if info["title"] else "")
+    return "\n".join([head] + [f"  {k:15s} {v}" for k, v in rows])

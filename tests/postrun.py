@@ -1,0 +1,41 @@
+"""Tiny runs shared by the tests of ``export``, ``plot`` and ``status`` (made once per test
+session, in a temporary folder): the rubber rings (solids only, 256 particles, 3 frames) and the
+elastic plate (water, an elastic plate and walls, 3,627 particles, 3 frames)."""
+
+import atexit
+import functools
+import shutil
+import tempfile
+from pathlib import Path
+
+import hydrosph
+
+ROOT = Path(__file__).parent.parent
+TINY = {
+    "rings": ("configs/rubber_rings.yaml",
+              ["dx=0.004", "time.dt=5e-7", "time.t_end=2e-6", "output.every=1e-6"]),
+    "plate": ("configs/elastic_plate_impact.yaml",
+              ["dx=0.004", "time.t_end=1e-5", "output.every=5e-6", "output.probe_every=5e-6"]),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def tiny_run(name: str) -> Path:
+    """The output file of tiny run ``name`` (do not modify it: copy it first)."""
+    folder = Path(tempfile.mkdtemp(prefix=f"hydrosph-{name}-"))
+    atexit.register(shutil.rmtree, folder, True)
+    config, overrides = TINY[name]
+    out = folder / f"{name}.nc"
+    hydrosph.run(hydrosph.load_config(ROOT / config, overrides=overrides), out=out,
+                 progress=False).close()
+    return out
+
+
+def foreign_netcdf(path: Path) -> Path:
+    """A netCDF file that is no hydrosph output (no ``config`` attribute)."""
+    import netCDF4
+
+    with netCDF4.Dataset(path, "w") as ds:
+        ds.createDimension("time", 2)
+        ds.createVariable("time", "f8", ("time",))[:] = [0.0, 1.0]
+    return path
