@@ -326,6 +326,10 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return EXIT_RUN_FAILED
     except RunInterrupted as exc:
+        import signal
+
+        for sig in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):  # the process ends now:
+            signal.signal(sig, signal.SIG_IGN)       # a late second signal must not change that
         print(f"interrupted: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:

@@ -8,6 +8,7 @@ only module with a time loop.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import tempfile
@@ -155,13 +156,17 @@ def call_observers(pm, hook: str, **kwargs) -> None:
 
 class StopRequest:
     """SIGTERM, SIGHUP and SIGINT ask the loop to stop after the step it is in; while it writes
-    its last frame and checkpoint further signals are ignored (with a message), so the file is
-    never left half-closed. Installed only in the main thread (signals arrive there)."""
+    its last frame and checkpoint, and for ``GRACE`` seconds after, further signals are ignored
+    (with a message), so the file is never left half-closed and the exit code is the first
+    signal's. Installed only in the main thread (signals arrive there)."""
 
     SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
+    GRACE = 5.0
 
     def __init__(self):
         self.signum: int | None = None
+        self.until = float("inf")  # ignore further signals until then
+        self.old: dict = {}
 
     def _handler(self, signum, frame) -> None:
         name = signal.Signals(signum).name
@@ -169,21 +174,30 @@ class StopRequest:
             self.signum = signum
             print(f"\nhydrosph: {name} received: stopping after this step (frame and checkpoint "
                   f"are written; continue with --resume)", file=sys.stderr, flush=True)
-        else:
+        elif _time.monotonic() < self.until:
             print(f"hydrosph: {name} ignored: already stopping, writing the last frame",
                   file=sys.stderr, flush=True)
+        else:  # the grace period is over: the signal does what it did before the run
+            self._restore()
+            os.kill(os.getpid(), signum)
+
+    def _restore(self) -> None:
+        for s, h in self.old.items():
+            signal.signal(s, h)
 
     @contextmanager
     def installed(self):
         if threading.current_thread() is not threading.main_thread():
             yield
             return
-        old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
+        self.old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
         try:
             yield
         finally:
-            for s, h in old.items():
-                signal.signal(s, h)
+            if self.signum is None:
+                self._restore()
+            else:
+                self.until = _time.monotonic() + self.GRACE
 
 
 class TimeLoop:

@@ -54,7 +54,9 @@ def test_last_update_variable_wins_over_mtime(tmp_path):
 
 
 WRITER = """
-import sys, time, netCDF4
+import sys, time
+import hydrosph  # as in a run: hydrosph switches HDF5's file locking off before netCDF4 loads
+import netCDF4
 ds = netCDF4.Dataset(sys.argv[1], "a")
 ds.status = "running"
 ds.sync()
@@ -70,7 +72,7 @@ def _status_while_open(tmp_path, env):
     path = tmp_path / "r.nc.partial"
     shutil.copy(tiny_run("rings"), path)
     writer = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdin=subprocess.PIPE,
-                              stdout=subprocess.PIPE, text=True)
+                              stdout=subprocess.PIPE, text=True, env=env)
     try:
         assert writer.stdout.readline().strip() == "open"
         return subprocess.run([*HYDROSPH, "status", str(path)], capture_output=True, text=True,
@@ -79,20 +81,12 @@ def _status_while_open(tmp_path, env):
         writer.communicate("done\n", timeout=60)
 
 
-def test_status_of_a_file_open_for_writing_without_hdf5_locking(tmp_path):
-    env = {**os.environ, "HDF5_USE_FILE_LOCKING": "FALSE"}
-    res = _status_while_open(tmp_path, env)
-    assert res.returncode == 0, res.stderr
-    assert "running" in res.stdout and "frames          3" in res.stdout
-
-
-@pytest.mark.xfail(reason="HDF5 file locking: a file open for writing cannot be read by "
-                   "another process unless HDF5_USE_FILE_LOCKING=FALSE (issue 11, the writer "
-                   "side is being changed)", strict=False)
 def test_status_of_a_file_open_for_writing(tmp_path):
+    """No environment variable anywhere: the file a hydrosph process writes is readable."""
     env = {k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"}
     res = _status_while_open(tmp_path, env)
     assert res.returncode == 0, res.stderr
+    assert "running" in res.stdout and "frames          3" in res.stdout
 
 
 @pytest.mark.parametrize("case", ["missing", "foreign"])
