@@ -98,7 +98,7 @@ class OutputWriter:
             self._particles()
             self._probes_and_gauges()
             self.frame_vars = self._frame_variables()
-            self._attributes(version, dt_label)
+            _attributes(self, version, dt_label)
             self._allocate()
         except (OSError, RuntimeError) as exc:
             self.ds.close()
@@ -197,33 +197,6 @@ class OutputWriter:
             out.append((v, name))
         return out
 
-    def _attributes(self, version: str, dt_label: str) -> None:
-        from . import __version__
-
-        ds, sim, cfg = self.ds, self.sim, self.sim.config
-        ds.title = cfg.title or "hydrosph run"
-        ds.Conventions = "CF-1.8"
-        ds.source = f"hydrosph {version}"
-        ds.hydrosph_version = __version__
-        ds.config = cfg.to_yaml()
-        ds.plan = sim.plan.explain(sim.integrated_names())
-        ds.terms = ", ".join(sim.plan.term_names)
-        ds.dx = sim.dx
-        ds.h = sim.h
-        ds.dt = dt_label
-        ds.kernel = cfg.kernel.type
-        ds.integrator = cfg.time.integrator
-        ds.n_particles = sim.n
-        ds.status = "running"
-        ds.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-        # the numbers the time loop updates in place (attributes would be rewritten)
-        for name, dtype, units, long_name in (
-                ("frames_written", "i8", "1", "number of frames completely written"),
-                ("probe_samples_written", "i8", "1", "number of probe samples completely written"),
-                ("last_update", "f8", "s", "wall-clock time of the last flush, seconds since "
-                 "1970-01-01 UTC")):
-            self._var(name, dtype, (), units, long_name)
-
     def _allocate(self) -> None:
         """Write every variable's last slot, so that the file gets its full size now: a disk
         or a file-size limit too small shows here, before the first step, and the frames later
@@ -288,6 +261,35 @@ class OutputWriter:
                 compact(self.tmp, self.nframe, self.nprobe)
             self.tmp.replace(self.path)
             self.final = self.path
+
+
+def _attributes(writer, version: str, dt_label: str) -> None:
+    """The global attributes, and the counters the time loop updates in place."""
+    from . import __version__
+
+    ds, sim, cfg = writer.ds, writer.sim, writer.sim.config
+    ds.title = cfg.title or "hydrosph run"
+    ds.Conventions = "CF-1.8"
+    ds.source = f"hydrosph {version}"
+    ds.hydrosph_version = __version__
+    ds.config = cfg.to_yaml()
+    ds.plan = sim.plan.explain(sim.integrated_names())
+    ds.terms = ", ".join(sim.plan.term_names)
+    ds.dx = sim.dx
+    ds.h = sim.h
+    ds.dt = dt_label
+    ds.kernel = cfg.kernel.type
+    ds.integrator = cfg.time.integrator
+    ds.n_particles = sim.n
+    ds.status = "running"
+    ds.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    # the numbers the time loop updates in place (attributes would be rewritten)
+    for name, dtype, units, long_name in (
+            ("frames_written", "i8", "1", "number of frames completely written"),
+            ("probe_samples_written", "i8", "1", "number of probe samples completely written"),
+            ("last_update", "f8", "s", "wall-clock time of the last flush, seconds since "
+             "1970-01-01 UTC")):
+        writer._var(name, dtype, (), units, long_name)
 
 
 def compact(path: Path, nframe: int, nprobe: int) -> None:

@@ -456,12 +456,10 @@ def plot(ds, out: str | Path, ref_dir=None, labels: list[str] | None = None,
     first = runs[0]
     gauges = list(first.gauge.values) if "gauge_level" in first and first.sizes.get("gauge") else []
     ncol = len(refs) + bool(gauges)
-    fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 4 if len(runs) == 1 else 5),
-                             squeeze=False)
-    # one run: the legend inside; several: below each panel, so that no curve is hidden
-    legend = ({"fontsize": 7} if len(runs) == 1 else
-              {"fontsize": 7, "loc": "upper center", "bbox_to_anchor": (0.5, -0.2), "ncol": 1,
-               "frameon": False})
+    fig, axes = plt.subplots(1, ncol, figsize=(5.5 * ncol, 5), squeeze=False)
+    # legends below each panel, never over a curve (with one run as with several)
+    legend = {"fontsize": 7, "loc": "upper center", "bbox_to_anchor": (0.5, -0.2), "ncol": 1,
+              "frameon": False}
     styles = [("k", "-")] + [(c, "--") for c in ("tab:purple", "tab:brown", "tab:olive",
                                                  "tab:cyan", "tab:pink")] * 4
     for ax, series in zip(axes[0], refs.values()):

@@ -27,7 +27,7 @@ def tiny_run(name: str) -> Path:
     config, overrides = TINY[name]
     out = folder / f"{name}.nc"
     hydrosph.run(hydrosph.load_config(ROOT / config, overrides=overrides), out=out,
-                 progress=False).close()
+                 progress=False, unsafe_dx=True).close()   # 2.5 particles across: a tiny run
     return out
 
 

@@ -149,7 +149,7 @@ TABLE = [
     Bad("dt 1e-300", ("time.dt = 1e-300 s", "steps"), ["validate", RINGS, *_set("time.dt=1e-300")]),
     Bad("dt zero", ("time.dt",), ["validate", RINGS, *_set("time.dt=0")]),
     Bad("dt negative", ("time.dt",), ["validate", RINGS, *_set("time.dt=-1")]),
-    Bad("dt above t_end", ("time.dt is larger than time.t_end",),
+    Bad("dt above t_end", ("time.dt: 1 s is larger than time.t_end",),
         ["validate", RINGS, *_set("time.dt=1", "time.t_end=0.5")]),
     Bad("dt a list", ("time.dt",), ["validate", RINGS, *_set("time.dt=[1]")]),
     Bad("t_end zero", ("time.t_end",), ["validate", RINGS, *_set("time.t_end=0")]),

@@ -139,7 +139,7 @@ def test_bad_inputs_exit_2(tmp_path, capsys, case):
         run = tmp_path / "r.nc"
         shutil.copy(tiny_run("rings"), run)
         with netCDF4.Dataset(run, "a") as ds:     # a run killed before its first frame
-            ds.createVariable("frames_written", "i8")[...] = 0
+            ds["frames_written"][...] = 0
     assert plot(run, tmp_path / "out") == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "Traceback" not in err

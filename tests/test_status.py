@@ -23,13 +23,22 @@ def test_a_finished_run(capsys):
     out = capsys.readouterr().out
     assert "completed" in out and "2e-06 s of 2e-06 s (100.0 %)" in out
     for line in ("frames          3", "probe samples   3", "particles       256",
-                 "(file modification time)", "4 steps"):
+                 "last update", "4 steps"):
         assert line in out, line
+    assert "(file modification time)" not in out      # the run records its last flush
+
+
+def _without_last_update(src, dst):
+    """A copy of an output without the ``last_update`` variable (as older outputs are)."""
+    import xarray as xr
+
+    with xr.open_dataset(src) as ds:
+        ds.drop_vars("last_update").to_netcdf(dst)
 
 
 def test_json_and_the_partial_of_a_running_run(tmp_path, capsys):
     part = tmp_path / "r.nc.partial"
-    shutil.copy(tiny_run("rings"), part)
+    _without_last_update(tiny_run("rings"), part)
     with netCDF4.Dataset(part, "a") as ds:      # as it looks while the run goes on
         ds.status = "running"
         ds.delncattr("wall_time_s")
@@ -47,7 +56,7 @@ def test_last_update_variable_wins_over_mtime(tmp_path):
     shutil.copy(tiny_run("rings"), path)
     stamp = time.time() - 7200
     with netCDF4.Dataset(path, "a") as ds:
-        ds.createVariable("last_update", "f8")[...] = stamp
+        ds["last_update"][...] = stamp
     info = run_status(path)
     assert info["last_update"] == stamp and info["last_update_from"] == "last_update"
     assert "2.0 h ago" in format_status(info)

@@ -85,7 +85,8 @@ def test_two_identical_runs_are_bit_identical(tmp_path):
     ds1 = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "a.nc")
     ds2 = hydrosph.run(hydrosph.load_config(RINGS, overrides=over), out=tmp_path / "b.nc")
     for name in ds1.data_vars:
-        assert np.array_equal(ds1[name].values, ds2[name].values), name
+        if name != "last_update":                      # the wall clock of the last flush
+            assert np.array_equal(ds1[name].values, ds2[name].values), name
     ds1.close(), ds2.close()
 
 
