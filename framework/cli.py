@@ -75,7 +75,7 @@ def cmd_plan(args) -> int:
 
 def cmd_compare(args) -> int:
     from .errors import InputError
-    from .validation import compare, interface_table, plot
+    from .validation import compare, interface_table, plot, resolution_note
 
     runs = [Path(r) for r in args.run]
     for run in runs:
@@ -105,7 +105,8 @@ def cmd_compare(args) -> int:
                     f"{float(ds.attrs['dx']):g} m, {ds.sizes['particle']} particles, t = "
                     f"{float(ds.probe_time.values[-1]):.3f} s, status {ds.attrs.get('status')}, "
                     f"wall time {float(ds.attrs.get('wall_time_s', 0)):.0f} s)")
-            texts.append(info + "\n\n" + table)
+            note = resolution_note(ds, reg)
+            texts.append(info + (f"\n{note}" if note else "") + "\n\n" + table)
         labels = args.label or [str(run) for run in runs]
         texts.append("Interface and solid, from the saved frames (min gap: the smallest "
                      "fluid-solid distance; pair strain: the solid's neighbour pairs):\n\n"

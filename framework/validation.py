@@ -55,6 +55,42 @@ def case_type(ds) -> str:
     return str((_stored_config(ds).get("case") or {}).get("type", ""))
 
 
+#: a solid resolved by fewer particles across than this is called coarse by `compare`
+COARSE_ACROSS = 5
+
+
+def resolution_note(ds, registry=None) -> str | None:
+    """One line on how finely the run resolves its thinnest solid body, from the case's
+    ``estimate`` (None when it cannot tell): below :data:`COARSE_ACROSS` particles across, a
+    warning that the run is a coarse look and where the full-resolution comparison is."""
+    cfg = _stored_config(ds)
+    reg = _registry(registry)
+    case = (cfg.get("case") or {}).get("type")
+    entry = reg.cases.get(case or "")
+    if entry is None or getattr(entry.obj, "estimate", None) is None:
+        return None
+    try:
+        est = entry.obj.estimate(entry.obj.Params.model_validate(cfg["case"]), float(ds.attrs["dx"]))
+    except Exception:  # an old or hand-made config: no note rather than no comparison
+        return None
+    materials = cfg.get("materials") or {}
+
+    def phase(material: str) -> str:
+        kind = reg.materials.get((materials.get(material) or {}).get("type", ""))
+        return kind.obj.phase if kind is not None else ""
+
+    solid = [b for b in (est.bodies if est else ())
+             if b.across is not None and phase(b.material) == "solid"]
+    if not solid:
+        return None
+    thin = min(solid, key=lambda b: b.across)
+    text = f"resolution: the thinnest solid, '{thin.name}', is {thin.across:.1f} particles across"
+    if thin.across < COARSE_ACROSS:
+        text += (f" - a coarse run: it shows the response's shape and size, not converged "
+                 f"numbers (docs/validation.md compares the paper's resolution)")
+    return text
+
+
 def case_class(case: str, registry=None) -> type:
     """The registered class of case type ``case``, which must declare reference curves."""
     reg = _registry(registry)

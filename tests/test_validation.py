@@ -277,3 +277,20 @@ def test_interface_takes_phases_from_the_phase_variable_or_the_material_classes(
         interface(_two_frames(unknown))
     walls = interface(_two_frames(unknown, phase=["wall", "wall", "fluid"]))
     assert np.isnan(walls["min_gap"]) and np.isnan(walls["pair_strain"])  # no solid
+
+
+def test_compare_says_how_coarse_a_run_is():
+    """The thinnest solid in particles across, from the case's estimate (no particles built)."""
+    import yaml
+
+    from hydrosph.validation import resolution_note
+
+    cfg = hydrosph.load_config("configs/elastic_plate_impact_tl.yaml")
+    for dx, across, coarse in ((0.004, "3.0", True), (0.002, "6.0", False)):
+        ds = xr.Dataset(attrs={"dx": dx, "config": yaml.safe_dump(cfg.model_dump(mode="json"))})
+        note = resolution_note(ds)
+        assert f"the thinnest solid, 'plate', is {across} particles across" in note
+        assert ("a coarse run" in note) is coarse
+    rings = hydrosph.load_config("configs/rubber_rings.yaml")
+    assert "'ring_left', is 20.0" in resolution_note(xr.Dataset(attrs={
+        "dx": 0.0005, "config": yaml.safe_dump(rings.model_dump(mode="json"))}))
