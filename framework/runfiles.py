@@ -54,13 +54,9 @@ def check_start(files: RunFiles, overwrite: bool, resume: bool) -> Path | None:
             raise InputError(f"--resume: no run to continue at {out} (neither {partial.name} "
                              f"nor {out.name} exists); start it without --resume")
         return source
-    if partial.exists() and not overwrite:
+    if partial.exists() and not overwrite:  # (an existing OUT: refused by the preflight)
         raise InputError(f"a previous run left {partial} ({describe(partial)}); continue it with "
                          f"--resume, or pass --overwrite to start again (it will be replaced)")
-    if out.exists() and not overwrite:
-        raise InputError(f"output file {out} already exists; choose another -o path, pass "
-                         f"--overwrite (overwrite=True) to replace it, or --resume with a later "
-                         f"time.t_end to extend it")
     return None
 
 
