@@ -16,9 +16,13 @@ Python API::
 __version__ = "0.1.0"
 
 import os as _os
+import sys as _sys
 
 # before netCDF4 (and so HDF5) is imported: the file a run writes is not locked, so another
 # process can open the running output (HDF5 reads this once, when the library starts)
+#: False when netCDF4 was loaded before hydrosph with HDF5's locking on (runs then warn)
+READABLE_WHILE_RUNNING = ("netCDF4" not in _sys.modules
+                          or _os.environ.get("HDF5_USE_FILE_LOCKING", "").upper() == "FALSE")
 _os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
 from .config import load_config  # noqa: E402

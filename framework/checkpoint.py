@@ -112,18 +112,24 @@ def config_differences(old: dict, new: dict, prefix: str = "") -> list[str]:
     return [] if old == new else [prefix.rstrip(".")]
 
 
-def check_resumable(ckpt: Checkpoint, sim) -> None:
-    """Refuse a resume whose config, plugins or bodies differ from the checkpoint's."""
-    old, new = ckpt.meta["config"], sim.config.model_dump(mode="json")
+def check_config(ckpt: Checkpoint, config) -> None:
+    """Refuse a resume whose config differs from the checkpoint's (before anything is built):
+    only ``RESUMABLE_CHANGES`` may change, and t_end not to before the checkpoint."""
+    old, new = ckpt.meta["config"], config.model_dump(mode="json")
     changed = [d for d in config_differences(old, new) if d not in RESUMABLE_CHANGES]
     if changed:
         shown = "; ".join(f"{d} ({_at(new, d)!r}, the run had {_at(old, d)!r})" for d in changed)
         raise ConfigError(f"--resume: the config differs from the run's in {shown}; only "
                           f"{', '.join(RESUMABLE_CHANGES)} may change (start again with "
                           f"--overwrite to change anything else)")
-    if sim.config.time.t_end < ckpt.meta["t"]:
-        raise ConfigError(f"--resume: time.t_end = {sim.config.time.t_end:g} s is before the "
+    if config.time.t_end < ckpt.meta["t"]:
+        raise ConfigError(f"--resume: time.t_end = {config.time.t_end:g} s is before the "
                           f"checkpoint's t = {ckpt.meta['t']:g} s")
+
+
+def check_resumable(ckpt: Checkpoint, sim) -> None:
+    """Refuse a resume whose plugins or bodies differ from the checkpoint's."""
+    check_config(ckpt, sim.config)
     if ckpt.meta["fingerprint"] != fingerprint(sim):
         raise InputError("--resume: the plugins or hydrosph changed since the checkpoint was "
                          "written (the generated passes differ), so the run would not continue "

@@ -157,7 +157,7 @@ class RunConfigBase(Strict):
     the registered plugins' parameter models - in :func:`make_config_model`."""
 
     title: str = Field("", description="free text stored in the output")
-    dx: float = Field(gt=0, le=10.0, description="initial particle spacing [m]; the "
+    dx: float = Field(ge=1e-9, le=10.0, description="initial particle spacing [m]; the "
                       "geometry, h and the particle masses derive from it")
     case: Any = None
     materials: Any = None
@@ -286,7 +286,7 @@ def _read_text(p: Path) -> str:
     except OSError as exc:
         raise ConfigError(f"config {p}: cannot read it ({exc.strerror or exc})") from None
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # a byte-order mark is not part of the YAML
     except UnicodeDecodeError as exc:
         raise ConfigError(f"config {p}: not a text file (byte {data[exc.start]:#04x} at "
                           f"position {exc.start} is not UTF-8); a config is YAML text") from None

@@ -41,15 +41,19 @@ def open_run(path: str | Path, load: bool = False):
     output (no ``config`` attribute)."""
     import xarray as xr
 
+    if not isinstance(path, (str, Path)):
+        raise InputError(f"path: expected a file path (str or pathlib.Path), got "
+                         f"{type(path).__name__} {path!r}")
     path = Path(path)
     if not path.exists() and Path(str(path) + ".partial").exists():
         path = Path(str(path) + ".partial")
     if not path.is_file():
         raise InputError(f"{path}: no such file (a netCDF output of `hydrosph run`)")
     try:
-        ds = (xr.load_dataset if load else xr.open_dataset)(path)
+        ds = (xr.load_dataset if load else xr.open_dataset)(path, engine="netcdf4")
     except (OSError, ValueError) as exc:
-        raise InputError(f"{path}: not a readable netCDF file ({exc})") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: not a readable netCDF file ({first[:160]})") from None
     if "config" not in ds.attrs:
         ds.close()
         raise InputError(f"{path}: not a hydrosph output (it has no `config` attribute); "
@@ -92,16 +96,18 @@ class OutputWriter:
         self.tmp = tmp or self.path.with_name(self.path.name + ".partial")
         self.capacity = capacity
         self.fields = frame_fields(sim)
-        self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+        self.ds = None
         try:
+            self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
             self._dimensions()
             self._particles()
             self._probes_and_gauges()
             self.frame_vars = self._frame_variables()
             _attributes(self, version, dt_label)
-            self._allocate()
+            _allocate(self.ds)
         except (OSError, RuntimeError) as exc:
-            self.ds.close()
+            if self.ds is not None:
+                self.ds.close()
             self.tmp.unlink(missing_ok=True)
             from .runfiles import write_error
 
@@ -109,6 +115,27 @@ class OutputWriter:
         self.nframe = 0
         self.nprobe = 0
         self.mark()
+
+    @classmethod
+    def reopen(cls, path: Path, sim, nframe: int, nprobe: int) -> "OutputWriter":
+        """Continue writing the ``OUT.partial`` of a stopped run in place, after its first
+        ``nframe`` frames and ``nprobe`` probe samples (a resume: no second copy of the
+        output, so it needs no more disk space than the run had)."""
+        self = cls.__new__(cls)
+        self.path, self.sim = Path(path), sim
+        self.tmp = self.path.with_name(self.path.name + ".partial")
+        self.fields = frame_fields(sim)
+        self.ds = netCDF4.Dataset(self.tmp, "a")
+        ds = self.ds
+        self.capacity = (ds.dimensions["time"].size, ds.dimensions["probe_time"].size)
+        cat = sim.registry.fields
+        self.frame_vars = [(ds[cat[f].variable], f) for f in self.fields]
+        self.diagnostics = sim.diagnostics
+        self.x0_by_id = sim.store.by_id("x0")
+        ds.status = "running"
+        self.nframe, self.nprobe = nframe, nprobe
+        self.mark()
+        return self
 
     def _var(self, name, dtype, dims, units, long_name, **kw):
         if dims and dims[0] in ("time", "probe_time") and np.dtype(dtype).kind == "f":
@@ -197,15 +224,6 @@ class OutputWriter:
             out.append((v, name))
         return out
 
-    def _allocate(self) -> None:
-        """Write every variable's last slot, so that the file gets its full size now: a disk
-        or a file-size limit too small shows here, before the first step, and the frames later
-        only overwrite space the file already has."""
-        for v in self.ds.variables.values():
-            if v.dimensions and v.dimensions[0] in ("time", "probe_time") and v.size:
-                v[v.shape[0] - 1] = np.nan if v.dtype.kind == "f" else 0
-        self.ds.sync()
-
     def write_frame(self, t: float) -> None:
         k = self.nframe
         if k >= self.capacity[0]:
@@ -256,11 +274,27 @@ class OutputWriter:
         for k, v in attrs.items():
             setattr(self.ds, k, v)
         self.ds.close()
-        if status == "completed":
+        if status != "completed":
+            return
+        try:
             if (self.nframe, self.nprobe) != tuple(self.capacity):
                 compact(self.tmp, self.nframe, self.nprobe)
             self.tmp.replace(self.path)
-            self.final = self.path
+        except OSError:   # OUT.partial must not say completed when it could not become OUT
+            with netCDF4.Dataset(self.tmp, "a") as ds:
+                ds.status = "failed"
+            raise
+        self.final = self.path
+
+
+def _allocate(ds) -> None:
+    """Write every variable's last slot, so that the file gets its full size now: a disk
+    or a file-size limit too small shows here, before the first step, and the frames later
+    only overwrite space the file already has."""
+    for v in ds.variables.values():
+        if v.dimensions and v.dimensions[0] in ("time", "probe_time") and v.size:
+            v[v.shape[0] - 1] = np.nan if v.dtype.kind == "f" else 0
+    ds.sync()
 
 
 def _attributes(writer, version: str, dt_label: str) -> None:
@@ -302,10 +336,13 @@ def compact(path: Path, nframe: int, nprobe: int) -> None:
             dst.createDimension(name, sizes.get(name, dim.size))
         for name, v in src.variables.items():
             attrs = {k: v.getncattr(k) for k in v.ncattrs()}
-            numeric = v.datatype is not str and v.dimensions
+            cut = sizes.get(v.dimensions[0]) if v.dimensions else None
+            shape = ((cut,) + v.shape[1:]) if cut is not None else v.shape
+            size = int(np.prod(shape)) if v.dimensions else 1
+            numeric = isinstance(v.datatype, np.dtype) and v.dimensions and size > 0
             w = dst.createVariable(name, v.datatype, v.dimensions, contiguous=bool(numeric),
                                    fill_value=attrs.pop("_FillValue", None))
             w.setncatts(attrs)
-            cut = sizes.get(v.dimensions[0]) if v.dimensions else None
-            w[...] = v[:cut] if cut is not None else v[...]
+            if v.size and size:
+                w[...] = v[:cut] if cut is not None else v[...]
     tmp.replace(path)

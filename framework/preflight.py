@@ -164,7 +164,7 @@ def check_output(out, overwrite: bool) -> Path:
         raise InputError(f"out: expected a file path (str or pathlib.Path) or None, got "
                          f"{type(out).__name__} {out!r}")
     text = os.fspath(out)
-    if not isinstance(text, str) or not text.strip() or "\0" in text:
+    if not isinstance(text, str) or not text.strip() or "\0" in text or text.endswith(os.sep):
         raise InputError(f"out: {text!r} is not a file name; give a path such as run.nc")
     path = Path(text)
     try:
@@ -186,6 +186,11 @@ def check_output(out, overwrite: bool) -> Path:
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".hydrosph-write-test-")
         os.close(fd)
         os.unlink(probe)
+        longest = len(path.name) + len(".checkpoint.4194304.tmp")  # the longest name it writes
+        if longest > os.pathconf(folder, "PC_NAME_MAX"):
+            raise InputError(f"output file name {path.name!r} is too long: the run also writes "
+                             f"{path.name}.checkpoint.<pid>.tmp, over the {folder} limit of "
+                             f"{os.pathconf(folder, 'PC_NAME_MAX')} characters; use a shorter name")
     except OSError as exc:
         raise InputError(f"output path {path}: cannot write there ({exc.strerror or exc}); "
                          f"choose another -o path") from None
@@ -304,6 +309,10 @@ def _call_case(entry, method: str, params, dx: float):
         return fn(params, dx)
     except HydrosphError:
         raise
+    except (ZeroDivisionError, OverflowError, MemoryError):  # dx far too small for numbers
+        raise ConfigError(f"dx = {dx:g} m: the case '{entry.name}' cannot count (let alone "
+                          f"build) its particles at this spacing; use a dx of the order of "
+                          f"its bodies' sizes divided by 10 to 1000") from None
     except Exception as exc:
         raise PluginError(f"case '{entry.name}' from plugin '{entry.plugin}': {method}(params, "
                           f"dx={dx:g}) raised {type(exc).__name__}: {exc} (is dx coarser than "
@@ -490,7 +499,11 @@ def output_size(config, registry, n: int, steps: int) -> tuple[int, tuple[str, .
 
 
 def check_disk(path: Path, size: int, frames: int, n: int) -> None:
-    """Refuse an output file larger than the free space of its folder."""
+    """Refuse an output file larger than the free space of its folder or this process's
+    file-size limit (``ulimit -f``)."""
+    from .runfiles import check_file_size
+
+    check_file_size(size, f"the output {path}")
     folder = path.parent
     try:
         free = shutil.disk_usage(folder).free

@@ -39,6 +39,12 @@ class RunFiles:
     def lock(self) -> Path:
         return self.out.with_name(self.out.name + ".lock")
 
+    def remove_debris(self) -> None:
+        """Temporary files a killed run can leave (hold the lock when calling this)."""
+        for pattern in (".partial.resume", ".partial.compact", ".checkpoint.*.tmp"):
+            for path in self.out.parent.glob(self.out.name + pattern):
+                path.unlink(missing_ok=True)
+
 
 def check_start(files: RunFiles, overwrite: bool, resume: bool) -> Path | None:
     """What a run may start from: None (a new run), or the output to resume (``OUT.partial``,
@@ -55,6 +61,10 @@ def check_start(files: RunFiles, overwrite: bool, resume: bool) -> Path | None:
                              f"nor {out.name} exists); start it without --resume")
         return source
     if partial.exists() and not overwrite:  # (an existing OUT: refused by the preflight)
+        if not files.checkpoint.exists():
+            raise InputError(f"a previous run left {partial} ({describe(partial)}) without a "
+                             f"checkpoint (it stopped before its first one); pass --overwrite "
+                             f"to start it again")
         raise InputError(f"a previous run left {partial} ({describe(partial)}); continue it with "
                          f"--resume, or pass --overwrite to start again (it will be replaced)")
     return None
@@ -86,7 +96,11 @@ class RunLock:
     def __enter__(self):
         import fcntl
 
-        fh = open(self.path, "a+")
+        try:
+            fh = open(self.path, "a+")
+        except OSError as exc:
+            raise InputError(f"cannot create the run's lock file {self.path}: "
+                             f"{exc.strerror or exc}; choose another -o path") from None
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -110,16 +124,24 @@ class RunLock:
         return False
 
 
-def check_space(folder: Path, nbytes: int, what: str) -> None:
-    """Refuse up front an output that the disk or the file-size limit cannot hold."""
+def check_space(folder: Path, nbytes: int, what: str, checkpoint: int = 0) -> None:
+    """Refuse up front an output that the disk or the file-size limit cannot hold: the output
+    file (``nbytes``) and a checkpoint (``checkpoint`` bytes, written twice while it is
+    replaced) on the disk, each file under the file-size limit."""
     free = shutil.disk_usage(folder).free
-    if nbytes > free:
-        raise InputError(f"not enough disk space in {folder}: {what} needs {_size(nbytes)}, "
-                         f"{_size(free)} are free; free some space or choose another -o path")
+    if nbytes + 2 * checkpoint > free:
+        raise InputError(f"not enough disk space in {folder}: {what} needs {_size(nbytes)} and "
+                         f"its checkpoints {_size(2 * checkpoint)}, {_size(free)} are free; free "
+                         f"some space or choose another -o path")
+    check_file_size(max(nbytes, checkpoint), what)
+
+
+def check_file_size(nbytes: int, what: str) -> None:
+    """Refuse a file above this process's file-size limit (``ulimit -f``)."""
     soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
     if soft != resource.RLIM_INFINITY and nbytes > soft:
-        raise InputError(f"{what} needs {_size(nbytes)}, above the file-size limit of this "
-                         f"process ({_size(soft)}, `ulimit -f`); raise the limit or write "
+        raise InputError(f"{what} needs a file of {_size(nbytes)}, above the file-size limit of "
+                         f"this process ({_size(soft)}, `ulimit -f`); raise the limit or write "
                          f"fewer frames (output.every)")
 
 
@@ -134,10 +156,11 @@ def _size(n: float) -> str:
 def write_error(path: Path, exc: Exception, frames: int) -> RunError:
     """One line naming the file and the cause of a failed write; what is kept."""
     cause = os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno else str(exc)
-    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):
+    space = isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+    if space:
         cause += " (disk full or file-size limit)"
     return RunError(f"writing {path} failed: {cause}; the {frames} frames written before are "
-                    f"kept (resume with --resume once there is room)")
+                    f"kept" + (" (continue with --resume once there is room)" if space else ""))
 
 
 def copy_frames(src: Path, dst, nframe: int, nprobe: int) -> None:

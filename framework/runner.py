@@ -70,6 +70,9 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         from .config import load_config
 
         config = load_config(config, registry=registry)
+    _check_flags(overwrite=overwrite, resume=resume, unsafe_dt=unsafe_dt, unsafe_dx=unsafe_dx)
+    if progress not in (None, True, False, "lines"):
+        raise InputError(f"progress: expected True, False, 'lines' or None, got {progress!r}")
     if resume and out is None:
         raise InputError("resume=True needs the output path of the run to continue (out=)")
     preflight(config, registry, bodies, out, overwrite=overwrite or resume, unsafe_dt=unsafe_dt,
@@ -81,39 +84,86 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
                         checkpoints=False)
             return _result(path, wall, load=True)
     files = RunFiles(Path(out))
+    _warn_if_locked()
     with RunLock(files):
+        files.remove_debris()
         source = check_start(files, overwrite, resume)
         wall = _run(config, files, source, bodies, progress, registry, plugin_manager)
     return _result(files.out, wall)
 
 
+def _warn_if_locked() -> None:
+    import hydrosph
+
+    if not hydrosph.READABLE_WHILE_RUNNING:
+        print("warning: netCDF4 was imported before hydrosph, so HDF5 locks the output and "
+              "other processes cannot read it while this run goes on; import hydrosph first "
+              "(or set HDF5_USE_FILE_LOCKING=FALSE before Python starts)", file=sys.stderr)
+
+
+def _check_flags(**flags) -> None:
+    """The keyword switches of :func:`run` are True or False (``overwrite="no"`` is not)."""
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise InputError(f"{name}: expected True or False, got {value!r}")
+
+
 def _run(config, files: RunFiles, source: Path | None, bodies, progress, registry,
          plugin_manager, checkpoints: bool = True) -> float:
     """Set up (or restore), open the output, run the loop; returns the wall time [s]."""
-    from . import __version__
-
+    saved = ckpt.load(files.checkpoint) if source is not None else None
+    if saved is not None:
+        ckpt.check_config(saved, config)   # before anything is built
     sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
     _warn_if_dt_unstable(sim)
     state = None
-    if source is not None:
-        saved = ckpt.load(files.checkpoint)
+    if saved is not None:
         ckpt.check_resumable(saved, sim)
         state = ckpt.restore(sim, saved)
     schedule = Schedule(config.time, config.output)
     capacity = schedule.capacity(None if config.time.dt else sim.stable_dt())[:2]
-    check_space(files.out.parent, frame_bytes(sim, config.output.precision, capacity)
-                + (2 * _checkpoint_bytes(sim) if checkpoints else 0), f"the output {files.out}")
+    writer = _open_output(files, sim, source, state, capacity, checkpoints)
     tc = config.time
-    label = f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})"
-    tmp = files.partial.with_name(files.partial.name + ".resume") if source else None
-    writer = OutputWriter(files.out, sim, __version__, label, capacity, tmp=tmp)
-    if source is not None:
-        copy_frames(source, writer, state["nframe"], state["nprobe"])
-        writer.tmp.replace(files.partial)
-        writer.tmp = files.partial
     bar = Progress(sys.stderr.isatty() if progress is None else progress, tc.t_end)
     loop = TimeLoop(sim, writer, bar, schedule, files.checkpoint if checkpoints else None, state)
     return loop.run()
+
+
+def _open_output(files: RunFiles, sim, source: Path | None, state: dict | None,
+                 capacity: tuple[int, int], checkpoints: bool) -> OutputWriter:
+    """A new output; or, resuming, the stopped run's ``OUT.partial`` continued in place (it
+    has room for the frames to come), else a longer copy of the earlier output (an
+    extension to a later t_end)."""
+    from . import __version__
+
+    if source == files.partial and _room(source) >= tuple(capacity):
+        return OutputWriter.reopen(files.out, sim, state["nframe"], state["nprobe"])
+    size = frame_bytes(sim, sim.config.output.precision, capacity)
+    check_space(files.out.parent, size, f"the output {files.partial}",
+                _checkpoint_bytes(sim) if checkpoints else 0)
+    tc = sim.config.time
+    label = f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})"
+    if source is None:
+        return OutputWriter(files.out, sim, __version__, label, capacity)
+    tmp = files.partial.with_name(files.partial.name + ".resume")
+    writer = OutputWriter(files.out, sim, __version__, label, capacity, tmp=tmp)
+    try:
+        copy_frames(source, writer, state["nframe"], state["nprobe"])
+        tmp.replace(files.partial)
+    except BaseException:
+        writer.ds.close()
+        tmp.unlink(missing_ok=True)
+        raise
+    writer.tmp = files.partial
+    return writer
+
+
+def _room(path: Path) -> tuple[int, int]:
+    """(frames, probe samples) an output file has room for."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as ds:
+        return ds.dimensions["time"].size, ds.dimensions["probe_time"].size
 
 
 def _checkpoint_bytes(sim) -> int:
@@ -162,6 +212,9 @@ class StopRequest:
 
     SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
     GRACE = 5.0
+    #: keep ignoring signals for GRACE seconds after the run stopped (the command line sets it:
+    #: its process ends right after; from Python the handlers are restored at once)
+    linger = False
 
     def __init__(self):
         self.signum: int | None = None
@@ -194,7 +247,7 @@ class StopRequest:
         try:
             yield
         finally:
-            if self.signum is None:
+            if self.signum is None or not self.linger:
                 self._restore()
             else:
                 self.until = _time.monotonic() + self.GRACE
@@ -217,6 +270,7 @@ class TimeLoop:
         self.next_probe = state.get("next_probe", 0.0)
         self.next_ckpt = state.get("next_ckpt", 0.0)
         self.last_sampled = state.get("last_sampled", -1)
+        self.wall_before = state.get("wall", 0.0)  # the wall time of the run before a resume
         self.samples: tuple[list, list, list] = ([], [], [])  # times, probe positions, levels
         self.pm = sim.pm
         self.step_hook = hook_has_impls(self.pm, "hydrosph_step_end")
@@ -227,7 +281,8 @@ class TimeLoop:
         """Where the loop stands, as a checkpoint records it."""
         return {"next_frame": self.next_frame, "next_probe": self.next_probe,
                 "next_ckpt": self.next_ckpt, "last_sampled": self.last_sampled,
-                "nframe": self.writer.nframe, "nprobe": self.writer.nprobe}
+                "nframe": self.writer.nframe, "nprobe": self.writer.nprobe,
+                "wall": self.wall_before + _time.perf_counter() - self.wall0}
 
     def run(self) -> float:
         """Run to the end; returns the wall time [s]. Raises RunError on a failed run and
@@ -370,15 +425,15 @@ class TimeLoop:
         self.bar.update(sim.t, (sim.step_count - self.step0) / max(wall, 1e-9), force=True,
                         wall=wall)
         self.bar.close()
-        sim.wall_time = wall
+        sim.wall_time = self.wall_before + wall  # every segment of a resumed run
         try:
             self.writer.write_probes(*self.samples)
         except (OSError, RuntimeError):
             pass  # the probe samples up to the last flush are kept
         self.samples = ([], [], [])
         try:
-            self.writer.close(status, wall_time_s=wall, steps=sim.step_count, t_final=sim.t,
-                              neighbour_builds=sim.nl.builds)
+            self.writer.close(status, wall_time_s=sim.wall_time, steps=sim.step_count,
+                              t_final=sim.t, neighbour_builds=sim.nl.builds)
         except (OSError, RuntimeError) as exc:
             raise write_error(self.writer.tmp, exc, self.writer.nframe) from None
         call_observers(self.pm, "hydrosph_run_end", simulation=sim, path=self.writer.final,

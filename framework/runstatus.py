@@ -26,6 +26,36 @@ def _last(ds, name: str) -> float | None:
     return float(np.ravel(ds[name].values)[-1])
 
 
+def _activity(source: Path, status: str) -> str | None:
+    """For a file that says ``running``: is a process holding the run's lock? (The lock file
+    belongs to ``OUT``; the kernel drops the lock when the process ends, also on kill -9.)"""
+    if status != "running":
+        return None
+    name = source.name.removesuffix(".partial")
+    lock = source.with_name(name + ".lock")
+    stopped = ("stopped: the file says running but no process writes it (killed?); continue "
+               "it with --resume")
+    if not lock.exists():
+        return stopped
+    import fcntl
+
+    with open(lock) as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return f"running ({fh.read().strip()})"
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return stopped
+
+
+def _newer_partial(source: Path) -> str | None:
+    """A completed ``OUT`` with an ``OUT.partial`` beside it: a resumed extension."""
+    partial = source.with_name(source.name + ".partial")
+    if source.suffix != ".partial" and partial.exists():
+        return f"{partial} beside it continues this run (hydrosph status {partial})"
+    return None
+
+
 def run_status(path: str | Path) -> dict:
     """The state of a run's output as a dict (the keys :func:`format_status` prints).
 
@@ -72,6 +102,8 @@ def run_status(path: str | Path) -> dict:
             "last_update_from": "last_update" if update is not None else "mtime",
             "wall_time_s": float(wall) if wall is not None else None,
             "steps": int(ds.attrs["steps"]) if "steps" in ds.attrs else None,
+            "activity": _activity(source, str(ds.attrs.get("status", ""))),
+            "note": _newer_partial(source),
         }
     finally:
         ds.close()
@@ -100,11 +132,12 @@ def format_status(info: dict, now: float | None = None) -> str:
                                                    if info["steps"] is not None else "")
     else:
         wall = "not recorded (written when the run stops)"
-    rows = [("status", info["status"]), ("simulated time", t + end + pct),
+    status = info.get("activity") or info["status"]
+    rows = [("status", status), ("simulated time", t + end + pct),
             ("frames", str(info["frames"])), ("probe samples", probes),
             ("particles", str(info["particles"])),
             ("last update", f"{stamp:%Y-%m-%d %H:%M:%S %Z}, {_ago(now - info['last_update'])}"
                             f"{source}"),
-            ("wall time", wall)]
+            ("wall time", wall)] + ([("note", info["note"])] if info.get("note") else [])
     head = f"{info['path']}" + (f": {info['title']}" if info["title"] else "")
     return "\n".join([head] + [f"  {k:15s} {v}" for k, v in rows])

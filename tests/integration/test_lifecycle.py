@@ -23,6 +23,8 @@ RINGS = ["configs/rubber_rings.yaml", "--set", "dx=0.002", "--set", "time.dt=2e-
          "--set", "output.probe_every=2e-6", "--unsafe-dx"]
 TANK = ["configs/hydrostatic_tank.yaml", "--set", "dx=0.01", "--set", "time.dt=4e-5",
         "--set", "time.t_end=0.12", "--set", "output.every=0.004", "--unsafe-dx"]
+ADAPTIVE = [a.replace("time.t_end=0.12", "time.t_end=0.4").replace("time.dt=4e-5", "time.dt=null")
+            for a in TANK]
 #: fields not compared: the wall-clock bookkeeping of the file
 CLOCK = ("last_update",)
 
@@ -66,7 +68,7 @@ def references(tmp_path_factory):
     """The uninterrupted runs the resumed ones must equal."""
     root = tmp_path_factory.mktemp("ref")
     refs = {}
-    for name, args in (("rings", RINGS), ("tank", TANK)):
+    for name, args in (("rings", RINGS), ("tank", TANK), ("adaptive", ADAPTIVE)):
         refs[name] = root / f"{name}.nc"
         rc, err = finish(hydrosph_cmd(*args, "-o", str(refs[name])))
         assert rc == 0, err
@@ -203,3 +205,29 @@ def test_a_resume_that_would_not_continue_the_same_run_is_refused(tmp_path, refe
     same_run(references["rings"], out)
     rc, err = finish(hydrosph_cmd(*RINGS, "-o", str(tmp_path / "none.nc"), "--resume"))
     assert rc == 2 and "no run to continue" in err
+
+
+def test_an_adaptive_step_run_completes_and_resumes_in_place(references, tmp_path):
+    """time.dt: null - the output is allocated for an upper bound of frames and compacted at
+    the end; a kill and a resume continue the same file (no copy) and end bit-identical."""
+    with xr.open_dataset(references["adaptive"]) as ref:
+        assert ref.attrs["status"] == "completed" and "adaptive" in ref.attrs["dt"]
+        assert int(ref.frames_written) == ref.sizes["time"] >= 10
+    out = tmp_path / "run.nc"
+    proc = hydrosph_cmd(*ADAPTIVE, "-o", str(out))
+    wait_for(out.with_name("run.nc.checkpoint"), proc)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGKILL)
+    rc, _ = finish(proc)
+    assert rc == -signal.SIGKILL and not out.exists(), "the run finished before the kill"
+    partial = out.with_name("run.nc.partial")
+    inode = partial.stat().st_ino
+    resumed = hydrosph_cmd(*ADAPTIVE, "-o", str(out), "--resume")
+    wait_for(out.with_name("run.nc.lock"), resumed)
+    time.sleep(0.3)
+    assert not out.with_name("run.nc.partial.resume").exists()
+    if partial.exists():
+        assert partial.stat().st_ino == inode          # continued in place, not copied
+    rc, err = finish(resumed)
+    assert rc == 0, err
+    same_run(references["adaptive"], out)
