@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
-from .errors import HydrosphError, RunError, RunInterrupted
+from .errors import HydrosphError, InputError, RunError, RunInterrupted
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -127,6 +128,8 @@ def cmd_run(args) -> int:
     from .runner import run
 
     pm, reg = _registry()
+    if args.output is not None and (not args.output.strip() or args.output.endswith(os.sep)):
+        raise InputError(f"-o {args.output!r}: not a file name; give a file name such as run.nc")
     out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
     # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
     progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
@@ -166,8 +169,53 @@ def cmd_plugins(args) -> int:
 
 def cmd_schema(args) -> int:
     from .config import make_config_model
+    from .study import StudySpec
 
-    print(json.dumps(make_config_model(_registry()[1]).model_json_schema(), indent=2))
+    model = StudySpec if args.study else make_config_model(_registry()[1])
+    print(json.dumps(model.model_json_schema(), indent=2))
+    return EXIT_OK
+
+
+def cmd_study(args) -> int:
+    from .study import load_study
+
+    pm, reg = _registry()
+    study = load_study(args.study, sets=args.set, registry=reg)
+    if args.dry_run:
+        return _dry_run(study, reg)
+    from .studyrun import run_study
+
+    try:
+        ds, records = run_study(study, Path(args.output), workers=args.workers,
+                                threads_per_run=args.threads_per_run, scheduler=args.scheduler,
+                                plot=args.plot, progress=not args.quiet, registry=reg)
+    except KeyboardInterrupt:
+        return 130
+    failed = [r for r in records if r.status != "completed"]
+    print(f"study {args.study}: {len(records) - len(failed)} of {len(records)} variants "
+          f"completed; combined result {Path(args.output) / 'study.nc'}, tables "
+          f"{Path(args.output) / 'metrics.md'} and metrics.csv")
+    for r in failed:
+        print(f"  {r.name}: {r.status}" + (f" - {r.error}" if r.error else ""))
+    ds.close()
+    return EXIT_RUN_FAILED if failed else EXIT_OK
+
+
+def _dry_run(study, reg) -> int:
+    """The variants, their overrides and plans, nothing run."""
+    from .scheduler import build_plan
+
+    print(f"study {study.path}: {len(study.variants)} variants of {study.base}"
+          + (f" (every variant: {' '.join(study.common)})" if study.common else ""))
+    plans = {}
+    for v in study.variants:
+        plan = build_plan(v.config.enabled_terms(), reg).explain()
+        coords = ", ".join(f"{k}={val}" for k, val in v.coords.items())
+        print(f"\n{v.name}: {' '.join(v.overrides) or '(the base config)'}"
+              + (f"\n  coordinates: {coords}" if coords else ""))
+        same = next((n for n, p in plans.items() if p == plan), None)
+        print(f"  plan: as {same}" if same else "  " + plan.replace("\n", "\n  "))
+        plans[v.name] = plan
     return EXIT_OK
 
 
@@ -184,9 +232,28 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
+def _check_plot_args(args) -> None:
+    """Numbers of ``hydrosph plot`` that cannot make a picture, refused before any file."""
+    import math
+
+    finite = lambda xs: all(math.isfinite(x) for x in xs)  # noqa: E731
+    if args.times and not finite(args.times):
+        raise InputError("--times: give finite times [s]")
+    if args.range and (not finite(args.range) or args.range[0] >= args.range[1]):
+        raise InputError(f"--range {args.range[0]} {args.range[1]}: give LO < HI, finite")
+    if args.extent and (not finite(args.extent) or args.extent[0] >= args.extent[1]
+                        or args.extent[2] >= args.extent[3]):
+        raise InputError("--extent X0 X1 Y0 Y1: give X0 < X1 and Y0 < Y1 [m], finite")
+    if args.dpi is not None and not 10 <= args.dpi <= 1200:
+        raise InputError(f"--dpi {args.dpi}: give 10 to 1200 dots per inch")
+    if args.fps is not None and not 1 <= args.fps <= 120:
+        raise InputError(f"--fps {args.fps}: give 1 to 120 frames per second")
+
+
 def cmd_plot(args) -> int:
     from .snapshots import animate, snapshots
 
+    _check_plot_args(args)
     common = dict(field=args.field, fluid=args.fluid, vrange=args.range,
                   overwrite=args.overwrite, box=args.extent)
     if args.animate:
@@ -264,9 +331,32 @@ def build_parser() -> argparse.ArgumentParser:
     pg.add_argument("--fields", action="store_true",
                     help="list the field catalogue instead (what output.fields can name)")
     pg.set_defaults(func=cmd_plugins)
-    sub.add_parser("schema", help="print the config JSON schema").set_defaults(func=cmd_schema)
+    sc = sub.add_parser("schema", help="print the config JSON schema")
+    sc.add_argument("--study", action="store_true", help="the schema of a study file instead")
+    sc.set_defaults(func=cmd_schema)
+    _add_study_parser(sub)
     _add_post_parsers(sub)
     return p
+
+
+def _add_study_parser(sub) -> None:
+    st = sub.add_parser("study", help="run a study (variants and a grid of one config) on Dask "
+                        "and combine the results into DIR/study.nc")
+    st.add_argument("study", help="the study file (YAML)")
+    st.add_argument("-o", "--output", required=True, help="folder for the variants' outputs "
+                    "and the combined result (created if missing)")
+    st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a value of every variant (repeatable)")
+    st.add_argument("--workers", type=int, help="worker processes of the local cluster "
+                    "(default: cores // threads-per-run)")
+    st.add_argument("--threads-per-run", type=int, default=1, help="numba threads of each run")
+    st.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786) "
+                    "instead of a local cluster")
+    st.add_argument("--dry-run", action="store_true", help="print the variants and their "
+                    "plans, run nothing")
+    st.add_argument("--plot", action="store_true", help="overlay plots of each probe")
+    st.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    st.set_defaults(func=cmd_study)
 
 
 def _add_post_parsers(sub) -> None:
@@ -313,9 +403,35 @@ def _add_post_parsers(sub) -> None:
     st.set_defaults(func=cmd_status)
 
 
+class _StopBeforeLoop(Exception):
+    """SIGTERM or SIGHUP before the time loop took over the signals."""
+
+
+def _stop_before_loop(signum, frame):
+    raise _StopBeforeLoop(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
+    from .runner import StopRequest
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    StopRequest.linger = True  # this process ends right after an interrupted run
+    old = {s: signal.signal(s, _stop_before_loop) for s in (signal.SIGTERM, signal.SIGHUP)}
+    code = EXIT_RUN_FAILED
+    try:
+        code = _main(args)
+        return code
+    finally:
+        if code not in (128 + signal.SIGTERM, 128 + signal.SIGHUP, 128 + signal.SIGINT):
+            for s, h in old.items():  # (stopped by a signal: the process ends ignoring more)
+                signal.signal(s, h)
+        StopRequest.linger = False
+
+
+def _main(args) -> int:
     try:
         return args.func(args)
     except HydrosphError as exc:
@@ -336,6 +452,20 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except _StopBeforeLoop as exc:
+        import signal
+
+        name = signal.Signals(exc.args[0]).name
+        print(f"stopped by {name} before the time loop started; no frame was written",
+              file=sys.stderr)
+        return 128 + exc.args[0]
+    except BrokenPipeError:   # e.g. `hydrosph status X | head`: the reader has gone
+        sys.stdout = open(os.devnull, "w")
+        return EXIT_OK
+    except OSError as exc:
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}".replace("error: : ", "error: "),
+              file=sys.stderr)
+        return EXIT_RUN_FAILED
 
 
 if __name__ == "__main__":
