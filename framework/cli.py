@@ -183,8 +183,15 @@ def cmd_study(args) -> int:
     study = load_study(args.study, sets=args.set, registry=reg)
     if args.dry_run:
         return _dry_run(study, reg)
+    import signal
+
     from .studyrun import run_study
 
+    def stop(signum, frame):  # SIGTERM / SIGHUP stop a study like Ctrl-C
+        raise KeyboardInterrupt
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, stop)
     try:
         ds, records = run_study(study, Path(args.output), workers=args.workers,
                                 threads_per_run=args.threads_per_run, scheduler=args.scheduler,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import inspect
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,11 +111,31 @@ def _constants(t, ctx) -> dict[str, float]:
 
 
 def _compile_now(cp: CompiledPass, f, nl, h: float, r2max: float) -> None:
+    """Compile (or load from numba's cache) for the run's argument types; processes that
+    compile the same pass at once (the runs of a study) take turns, so none reads a cache
+    entry another is still writing."""
     sig = tuple(numba.typeof(a) for a in cp.arguments(f, nl, h, r2max))
     try:
-        cp.func.compile(sig)
+        with _cache_lock(cp.cached_file):
+            cp.func.compile(sig)
     except NumbaError as exc:
         raise PluginError(_diagnose(cp, f, exc)) from None
+
+
+@contextmanager
+def _cache_lock(source: Path | None):
+    """An exclusive lock next to a generated pass file (none for in-memory passes)."""
+    if source is None:
+        yield
+        return
+    import fcntl
+
+    with open(source.with_suffix(".lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _where(cls) -> str:

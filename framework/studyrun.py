@@ -132,7 +132,8 @@ def make_client(scheduler: str | None, workers: int | None, threads_per_run: int
                              f"tcp://127.0.0.1:8786") from None
     n = workers or max(1, (os.cpu_count() or 1) // threads_per_run)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, env={"NUMBA_NUM_THREADS": str(threads_per_run)})
+                           dashboard_address=":0", worker_dashboard_address=None,
+                           env={"NUMBA_NUM_THREADS": str(threads_per_run)})
     return Client(cluster), cluster
 
 
@@ -163,6 +164,23 @@ def variant_time(path: Path) -> float | None:
         return None
 
 
+def _locked(lock: Path) -> bool:
+    """Whether a process holds a run's lock (the variant is running, on any machine that
+    shares the folder's file locks)."""
+    import fcntl
+
+    try:
+        with open(lock) as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                return True
+            fcntl.flock(fh, fcntl.LOCK_UN)
+    except OSError:
+        return False
+    return False
+
+
 def variants_of(study: Study) -> dict[str, Variant]:
     return {v.name: v for v in study.variants}
 
@@ -184,9 +202,11 @@ def run_study(study: Study, out_dir: Path, *, workers: int | None = None, thread
     out_dir = Path(out_dir)
     if not out_dir.parent.is_dir():
         raise InputError(f"-o {out_dir}: its folder {out_dir.parent} does not exist")
-    out_dir.mkdir(exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"-o {out_dir}: a file, not a folder; give a folder for the study")
     check_variants(study, registry)
-    actions = plan_outputs(study, out_dir)
+    actions = plan_outputs(study, out_dir)   # before anything is created or run
+    out_dir.mkdir(exist_ok=True)
     results = {n: {"name": n, "status": "completed", "error": None, "wall_time_s": None}
                for n, a in actions.items() if a == "done"}
     todo = [n for n, a in actions.items() if a != "done"]
@@ -228,6 +248,9 @@ def watch(client, futures: dict, study: Study, out_dir: Path, progress: bool) ->
             for name in [n for n in pending if futures[n].done()]:
                 results[name] = _result_of(name, futures[name])
                 pending.discard(name)
+                if progress and results[name]["status"] != "completed":
+                    _say(f"study: variant {name} {results[name]['status']}: "
+                         f"{results[name]['error']}")
             now = _time.monotonic()
             if progress and now - last >= POLL_S:
                 _say(progress_line(client, futures, pending, results, out_dir, t_end))
@@ -257,11 +280,7 @@ def _result_of(name: str, fut) -> dict:
 def progress_line(client, futures: dict, pending: set, results: dict, out_dir: Path,
                   t_end: dict) -> str:
     """``study: 3 done, 1 failed, 2 running (a t=0.05/0.2 s, b -), 4 queued``."""
-    try:
-        processing = {k for keys in client.processing().values() for k in keys}
-    except Exception:  # the scheduler is going away: show no running ones
-        processing = set()
-    running = [n for n in pending if futures[n].key in processing]
+    running = [n for n in pending if _locked(out_dir / f"{n}.nc.lock")]
     shown = []
     for n in sorted(running):
         t = variant_time(out_dir / f"{n}.nc")
