@@ -23,7 +23,7 @@ from pathlib import Path
 
 from .checkpoint import config_differences
 from .errors import ConfigError, HydrosphError, InputError
-from .study import Study, Variant
+from .study import Study
 
 #: how often the progress display looks at the running variants' outputs [s]
 POLL_S = 2.0
@@ -179,10 +179,6 @@ def _locked(lock: Path) -> bool:
     except OSError:
         return False
     return False
-
-
-def variants_of(study: Study) -> dict[str, Variant]:
-    return {v.name: v for v in study.variants}
 
 
 def _say(text: str) -> None:

@@ -86,8 +86,8 @@ def resolution_note(ds, registry=None) -> str | None:
     thin = min(solid, key=lambda b: b.across)
     text = f"resolution: the thinnest solid, '{thin.name}', is {thin.across:.1f} particles across"
     if thin.across < COARSE_ACROSS:
-        text += (f" - a coarse run: it shows the response's shape and size, not converged "
-                 f"numbers (docs/validation.md compares the paper's resolution)")
+        text += (" - a coarse run: it shows the response's shape and size, not converged "
+                 "numbers (docs/validation.md compares the paper's resolution)")
     return text
 
 

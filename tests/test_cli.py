@@ -4,8 +4,6 @@ import json
 import subprocess
 from pathlib import Path
 
-import pytest
-
 from hydrosph.cli import main
 
 ROOT = Path(__file__).parent.parent

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import xarray as xr
 
 import hydrosph
 
@@ -109,7 +108,7 @@ def test_every_term_can_be_toggled_off(term, expected, tmp_path):
     if expected != "runs":
         with pytest.raises(hydrosph.PlanError) as e:
             hydrosph.run(cfg, out=tmp_path / "t.nc", unsafe_dx=True)
-        assert expected in str(e.value) and f"disable terms." in str(e.value)
+        assert expected in str(e.value) and "disable terms." in str(e.value)
         assert not (tmp_path / "t.nc").exists()
         return
     ds = hydrosph.run(cfg, out=tmp_path / "t.nc", unsafe_dx=True)  # 2.5 across: coarse, fast
