@@ -67,10 +67,21 @@ def measure(steps: int, dx: float | None, threads: int | None, repeats: int,
         "particle_steps_per_s": statistics.median(rates), "all_runs": rates,
         "ms_per_step_by_stage": stage, "neighbour_builds": sim.nl.builds - builds0,
         "mean_neighbours": sim.nl.mean_neighbours, "threads": numba.get_num_threads(),
+        "threading_layer": _layer(),
         "setup_and_first_eval_s": setup,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "sim": sim,
     }
+
+
+def _layer() -> str | None:
+    """The numba threading layer in use (None before a parallel region ran)."""
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return None
 
 
 def handfused(sim, reps: int = 50) -> dict:

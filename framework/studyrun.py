@@ -27,6 +27,7 @@ from .study import Study
 
 #: how often the progress display looks at the running variants' outputs [s]
 POLL_S = 2.0
+QUIET_S = 60.0  # an unchanged progress line is repeated this often [s]
 
 
 @dataclass
@@ -237,7 +238,7 @@ def watch(client, futures: dict, study: Study, out_dir: Path, progress: bool) ->
     """Wait for the futures, showing done / running / failed / queued and the running
     variants' simulated time; Ctrl-C cancels what is left (finished outputs are kept)."""
     t_end = {v.name: v.config.time.t_end for v in study.variants}
-    results, last = {}, 0.0
+    results, last, shown = {}, 0.0, (None, 0.0)
     pending = set(futures)
     try:
         while pending:
@@ -249,7 +250,10 @@ def watch(client, futures: dict, study: Study, out_dir: Path, progress: bool) ->
                          f"{results[name]['error']}")
             now = _time.monotonic()
             if progress and now - last >= POLL_S:
-                _say(progress_line(client, futures, pending, results, out_dir, t_end))
+                line = progress_line(client, futures, pending, results, out_dir, t_end)
+                if line != shown[0] or now - shown[1] >= QUIET_S:  # changes, and a heartbeat
+                    _say(line)
+                    shown = (line, now)
                 last = now
             if pending:
                 _time.sleep(0.2)
