@@ -35,11 +35,17 @@ ROOT = HERE.parent
 SETUPS = {
     "omp": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": None},
     "omp-passive": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "PASSIVE"},
+    "omp-chunk64": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": None, "HYDROSPH_CHUNK": "64"},
+    "omp-passive-chunk64": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "PASSIVE",
+                            "HYDROSPH_CHUNK": "64"},
     "workqueue": {"NUMBA_THREADING_LAYER": "workqueue", "OMP_WAIT_POLICY": None},
     "tbb": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None},
+    "tbb-chunk64": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None, "HYDROSPH_CHUNK": "64"},
+    "tbb-chunk256": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None,
+                     "HYDROSPH_CHUNK": "256"},
     "hydrosph": {"NUMBA_THREADING_LAYER": None, "OMP_WAIT_POLICY": None},
 }
-KEYS = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY", "HYDROSPH_THREADING")
+KEYS = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY", "HYDROSPH_THREADING", "HYDROSPH_CHUNK")
 
 
 def environment(setup: str) -> dict:

@@ -391,18 +391,19 @@ def _table_rows(ds, metric: str, i: int, grids: list[str]) -> list[str]:
     rest = [d for d in da.dims if d != "variant"]
     labels = [str(x) for x in ds[rest[0]].values] if rest else [""]
     vals = da.sel(variant=grids).transpose("variant", *rest).values if grids else None
-    rows = []
+    cells: dict[str, list[str]] = {}  # the same numbers for several references: one row
     for k, label in enumerate(labels):
         at = (i, k) if rest else (i,)
         f = [_fmt(vals[(j, k) if rest else j]) for j in range(3)] if vals is not None \
             else ["-"] * 3
         gci = float(ds[f"{metric}_gci"].values[at])
-        rows.append(f"| {metric} | {label or '-'} | {' | '.join(f)} | "
-                    f"{_fmt(ds[f'{metric}_order'].values[at])} | "
-                    f"{_fmt(ds[f'{metric}_extrapolated'].values[at])} | "
-                    f"{'-' if math.isnan(gci) else f'{100 * gci:.3g} %'} | "
-                    f"{ds[f'{metric}_convergence'].values[at]} |")
-    return rows
+        cells.setdefault(f"{' | '.join(f)} | {_fmt(ds[f'{metric}_order'].values[at])} | "
+                         f"{_fmt(ds[f'{metric}_extrapolated'].values[at])} | "
+                         f"{'-' if math.isnan(gci) else f'{100 * gci:.3g} %'} | "
+                         f"{ds[f'{metric}_convergence'].values[at]} |", []).append(label or "-")
+    if len(cells) == 1 and len(labels) > 1:  # the metric does not depend on the curve
+        return [f"| {metric} | each of the {len(labels)} curves | {row}" for row in cells]
+    return [f"| {metric} | {'; '.join(names)} | {row}" for row, names in cells.items()]
 
 
 def convergence_table(ds) -> str:

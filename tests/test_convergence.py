@@ -156,3 +156,12 @@ def test_a_study_without_three_spacings_has_no_convergence():
     ds = _study(lambda h: 1.0 + h).isel(variant=[0, 1, 3, 4])
     assert convergence(ds).sizes == {}
     assert convergence_table(ds) == ""
+
+
+def test_a_metric_equal_for_every_reference_curve_is_one_row():
+    ds = _study(lambda h: F_EXACT + C * h ** 2)
+    ds["c"] = ds.c.copy(data=np.stack([ds.m.values, ds.m.values], axis=1))
+    conv = convergence(ds)
+    table = convergence_table(ds.assign_coords(conv.coords).assign(conv.data_vars))
+    rows = [r for r in table.splitlines() if r.startswith("| c |")]
+    assert rows == [r for r in rows if "| each of the 2 curves |" in r] and len(rows) == 1
