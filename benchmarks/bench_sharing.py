@@ -11,11 +11,13 @@ script); "pair" starts two runs at once and reports each. Prints one table and, 
 JSON line. Issue 13's targets: busy >= 45 % and pair >= 40 % of alone, per run.
 
 Set-ups (`--setups`, comma separated):
-  omp            numba's OpenMP layer, libgomp's default waiting (spins before sleeping)
+  omp            numba's OpenMP layer, libgomp's default waiting (spins before sleeping);
+                 hydrosph leaves a layer the user chose as it is
   omp-passive    the same with OMP_WAIT_POLICY=PASSIVE (idle threads sleep at once)
+  omp-spin10k    OpenMP spinning 10,000 times before sleeping (GOMP_SPINCOUNT)
   workqueue      numba's built-in work queue
-  tbb            Intel TBB (pip install tbb)
-  hydrosph       whatever hydrosph chooses when nothing is set (its default)
+  tbb            Intel TBB (a dependency of hydrosph on x86-64 Linux and Windows)
+  hydrosph       nothing set: what hydrosph chooses (TBB where installed, else passive OpenMP)
 """
 
 from __future__ import annotations
@@ -35,24 +37,18 @@ ROOT = HERE.parent
 SETUPS = {
     "omp": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": None},
     "omp-passive": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "PASSIVE"},
-    "omp-chunk64": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": None, "HYDROSPH_CHUNK": "64"},
-    "omp-passive-chunk64": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": "PASSIVE",
-                            "HYDROSPH_CHUNK": "64"},
+    "omp-spin10k": {"NUMBA_THREADING_LAYER": "omp", "OMP_WAIT_POLICY": None,
+                    "GOMP_SPINCOUNT": "10000"},
     "workqueue": {"NUMBA_THREADING_LAYER": "workqueue", "OMP_WAIT_POLICY": None},
     "tbb": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None},
-    "tbb-chunk64": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None, "HYDROSPH_CHUNK": "64"},
-    "tbb-chunk256": {"NUMBA_THREADING_LAYER": "tbb", "OMP_WAIT_POLICY": None,
-                     "HYDROSPH_CHUNK": "256"},
     "hydrosph": {"NUMBA_THREADING_LAYER": None, "OMP_WAIT_POLICY": None},
 }
-KEYS = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY", "HYDROSPH_THREADING", "HYDROSPH_CHUNK")
+KEYS = ("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
 
 
 def environment(setup: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in KEYS}
     env.update({k: v for k, v in SETUPS[setup].items() if v is not None})
-    if setup != "hydrosph":
-        env["HYDROSPH_THREADING"] = "as-set"   # hydrosph leaves the layer alone
     return env
 
 

@@ -25,6 +25,13 @@ READABLE_WHILE_RUNNING = ("netCDF4" not in _sys.modules
                           or _os.environ.get("HDF5_USE_FILE_LOCKING", "").upper() == "FALSE")
 _os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
+# threads that wait for work sleep instead of spinning, so runs share a machine (measured in
+# docs/performance.md, "Sharing the machine"): numba takes TBB when it is installed (a
+# dependency on x86-64 Linux and Windows), else OpenMP, told here to wait passively. A
+# threading layer chosen by the user (NUMBA_THREADING_LAYER) is left as it is, with its waiting.
+if "NUMBA_THREADING_LAYER" not in _os.environ:
+    _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 from .config import load_config  # noqa: E402
 from .errors import (ConfigError, HydrosphError, InputError, PlanError, PluginError,  # noqa: E402
                      ResourceError, RunError, RunInterrupted)

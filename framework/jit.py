@@ -17,7 +17,4 @@ def set_threads(n: int | None) -> int:
     """Use ``n`` numba threads (``None``: all of them, numba's NUMBA_NUM_THREADS)."""
     numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS) if n
                           else numba.config.NUMBA_NUM_THREADS)
-    import os
-    chunk = int(os.environ.get("HYDROSPH_CHUNK", "0"))  # EXPERIMENT (bench_sharing)
-    numba.set_parallel_chunksize(chunk)
     return numba.get_num_threads()
