@@ -309,8 +309,9 @@ def _call_case(entry, method: str, params, dx: float):
         return fn(params, dx)
     except HydrosphError:
         raise
-    except (OverflowError, MemoryError):  # dx far too small for the numbers (a ZeroDivisionError
-        # is the case's own arithmetic: dx >= 1e-9 is checked before, so it is the plugin's fault)
+    # dx far too small for the numbers; a ZeroDivisionError is the case's own arithmetic (dx >=
+    # 1e-9 is checked before), so it is reported below as the plugin's fault
+    except (OverflowError, MemoryError):
         raise ConfigError(f"dx = {dx:g} m: the case '{entry.name}' cannot count (let alone "
                           f"build) its particles at this spacing; use a dx of the order of "
                           f"its bodies' sizes divided by 10 to 1000") from None
