@@ -297,6 +297,32 @@ def _allocate(ds) -> None:
     ds.sync()
 
 
+def source_commit() -> str:
+    """The git commit of the hydrosph code that runs (``+dirty`` with uncommitted changes to
+    tracked files), or why there is none: the provenance of a run's numbers."""
+    import subprocess
+
+    here = Path(__file__).resolve().parent
+    try:
+        git = lambda *a: subprocess.run(["git", "-C", str(here), *a], capture_output=True,  # noqa: E731
+                                        text=True, timeout=10, check=True).stdout.strip()
+        commit = git("rev-parse", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", "../plugins")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (not a git checkout)"
+    return commit + ("+dirty" if dirty else "")
+
+
+def _threads() -> str:
+    import numba
+
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # no parallel region ran yet
+        layer = "not started"
+    return f"{numba.get_num_threads()} numba threads ({layer})"
+
+
 def _attributes(writer, version: str, dt_label: str) -> None:
     """The global attributes, and the counters the time loop updates in place."""
     from . import __version__
@@ -306,6 +332,8 @@ def _attributes(writer, version: str, dt_label: str) -> None:
     ds.Conventions = "CF-1.8"
     ds.source = f"hydrosph {version}"
     ds.hydrosph_version = __version__
+    ds.hydrosph_commit = source_commit()
+    ds.threads = _threads()
     ds.config = cfg.to_yaml()
     ds.plan = sim.plan.explain(sim.integrated_names())
     ds.terms = ", ".join(sim.plan.term_names)

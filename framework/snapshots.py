@@ -194,6 +194,14 @@ def _box(ds, frames, box=None) -> tuple[float, float, float, float]:
     if not (x1 > x0 and y1 > y0):
         raise InputError(f"plot: --extent {x0:g} {x1:g} {y0:g} {y1:g}: give X0 < X1 and "
                          f"Y0 < Y1 [m]")
+    pos = np.concatenate([ds["position"].isel(time=k).values for k in frames])
+    pos = pos[np.isfinite(pos).all(axis=1)]
+    inside = ((pos[:, 0] >= x0) & (pos[:, 0] <= x1) & (pos[:, 1] >= y0) & (pos[:, 1] <= y1))
+    if len(pos) and not inside.any():  # an empty picture: say where the particles are
+        (a0, b0), (a1, b1) = pos.min(axis=0), pos.max(axis=0)
+        raise InputError(f"plot: --extent {x0:g} {x1:g} {y0:g} {y1:g}: no particle of the "
+                         f"frames drawn lies inside; they span x {a0:.4g} to {a1:.4g} m and "
+                         f"y {b0:.4g} to {b1:.4g} m")
     return x0, x1, y0, y1
 
 

@@ -145,6 +145,13 @@ def test_bad_inputs_exit_2(tmp_path, capsys, case):
     assert err.startswith("error: ") and "Traceback" not in err
 
 
+def test_an_extent_with_no_particle_inside_is_refused(tmp_path, capsys):
+    assert plot(tiny_run("rings"), tmp_path / "out", "--extent", "5", "6", "5", "6") == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: plot: --extent 5 6 5 6: no particle") and " span x " in err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
 def test_pick_frames():
     from hydrosph.snapshots import pick_frames
 

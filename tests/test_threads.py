@@ -33,6 +33,15 @@ def test_one_and_two_threads_give_the_same_numbers(tmp_path):
                                                                    equal_nan=True)]
 
 
+def test_a_run_records_its_threads_and_its_code(tmp_path):
+    import re
+
+    attrs = _run(tmp_path, 1).attrs
+    assert re.fullmatch(r"1 numba threads \((tbb|omp|workqueue)\)", attrs["threads"])
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?|unknown \(not a git checkout\)",
+                        attrs["hydrosph_commit"])
+
+
 def _probe(env_extra: dict, drop=("NUMBA_THREADING_LAYER", "OMP_WAIT_POLICY")) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in drop}
     env.update(env_extra)
