@@ -118,7 +118,8 @@ def check_config(ckpt: Checkpoint, config) -> None:
     old, new = ckpt.meta["config"], config.model_dump(mode="json")
     changed = [d for d in config_differences(old, new) if d not in RESUMABLE_CHANGES]
     if changed:
-        shown = "; ".join(f"{d} ({_at(new, d)!r}, the run had {_at(old, d)!r})" for d in changed)
+        shown = "; ".join(f"{d} ({value_at(new, d)!r}, the run had {value_at(old, d)!r})"
+                          for d in changed)
         raise ConfigError(f"--resume: the config differs from the run's in {shown}; only "
                           f"{', '.join(RESUMABLE_CHANGES)} may change (start again with "
                           f"--overwrite to change anything else)")
@@ -139,7 +140,8 @@ def check_resumable(ckpt: Checkpoint, sim) -> None:
                          "bodies given from Python); resume with the same ones")
 
 
-def _at(tree: dict, dotted: str):
+def value_at(tree: dict, dotted: str):
+    """The value at ``a.b.c`` of a nested dict (None where a key is missing)."""
     for part in dotted.split("."):
         tree = tree.get(part) if isinstance(tree, dict) else None
     return tree

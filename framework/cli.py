@@ -198,10 +198,13 @@ def cmd_study(args) -> int:
                                 plot=args.plot, progress=not args.quiet, registry=reg)
     except KeyboardInterrupt:
         return 130
+    from .studyresult import METRICS_CSV, METRICS_MD, STUDY_FILE
+
     failed = [r for r in records if r.status != "completed"]
+    out = Path(args.output)
     print(f"study {args.study}: {len(records) - len(failed)} of {len(records)} variants "
-          f"completed; combined result {Path(args.output) / 'study.nc'}, tables "
-          f"{Path(args.output) / 'metrics.md'} and metrics.csv")
+          f"completed; combined result {out / STUDY_FILE}, tables {out / METRICS_MD} and "
+          f"{METRICS_CSV}")
     for r in failed:
         print(f"  {r.name}: {r.status}" + (f" - {r.error}" if r.error else ""))
     ds.close()

@@ -413,10 +413,9 @@ def load_config(path: str | Path | dict, overrides: list[str] | None = None, reg
 
     Raises :class:`hydrosph.errors.ConfigError` with a message naming every bad field.
     """
-    if registry is None:
-        from .pluginmanager import default_registry
+    from .pluginmanager import registry_or_default
 
-        registry = default_registry()[1]
+    registry = registry_or_default(registry)
     if isinstance(path, dict):
         import copy
 

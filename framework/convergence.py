@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["FLAGS", "GCIResult", "GRIDS", "SAFETY_FACTOR", "convergence", "convergence_table",
-           "gci", "observed_order", "series_of"]
+           "fmt", "gci", "observed_order", "series_of"]
 
 #: the safety factor of the GCI for three or more grids (Roache 1994; Celik et al. 2008)
 SAFETY_FACTOR = 1.25
@@ -380,9 +380,14 @@ def _grid_variables(ds, series: list[dict], refinement: str) -> dict:
                                                      "long_name": f"{refinement} of each grid"})}
 
 
-def _fmt(v) -> str:
-    v = float(v)
-    return "-" if math.isnan(v) else f"{v:.4g}"
+def fmt(v) -> str:
+    """A value for a table: numbers with 4 significant digits (``-`` for NaN), booleans as
+    True/False, anything else as text."""
+    if isinstance(v, (bool, np.bool_)):
+        return str(bool(v))
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return "-" if np.isnan(v) else f"{v:.4g}"
+    return str(v)
 
 
 def _table_rows(ds, metric: str, i: int, grids: list[str]) -> list[str]:
@@ -394,11 +399,11 @@ def _table_rows(ds, metric: str, i: int, grids: list[str]) -> list[str]:
     cells: dict[str, list[str]] = {}  # the same numbers for several references: one row
     for k, label in enumerate(labels):
         at = (i, k) if rest else (i,)
-        f = [_fmt(vals[(j, k) if rest else j]) for j in range(3)] if vals is not None \
+        f = [fmt(vals[(j, k) if rest else j]) for j in range(3)] if vals is not None \
             else ["-"] * 3
         gci = float(ds[f"{metric}_gci"].values[at])
-        cells.setdefault(f"{' | '.join(f)} | {_fmt(ds[f'{metric}_order'].values[at])} | "
-                         f"{_fmt(ds[f'{metric}_extrapolated'].values[at])} | "
+        cells.setdefault(f"{' | '.join(f)} | {fmt(ds[f'{metric}_order'].values[at])} | "
+                         f"{fmt(ds[f'{metric}_extrapolated'].values[at])} | "
                          f"{'-' if math.isnan(gci) else f'{100 * gci:.3g} %'} | "
                          f"{ds[f'{metric}_convergence'].values[at]} |", []).append(label or "-")
     if len(cells) == 1 and len(labels) > 1:  # the metric does not depend on the curve
@@ -418,7 +423,7 @@ def convergence_table(ds) -> str:
     out = []
     for i, label in enumerate(ds.series.values):
         grids = [str(g) for g in ds.grid_variant.values[i] if str(g)]
-        h = ", ".join(_fmt(x) for x in ds.grid_spacing.values[i])
+        h = ", ".join(fmt(x) for x in ds.grid_spacing.values[i])
         out += [f"### Series {label}", "",
                 f"Grids (fine, medium, coarse): {', '.join(grids) or 'fewer than three completed'}"
                 f" ({refinement} = {h}).", "",

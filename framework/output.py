@@ -21,6 +21,7 @@ resolved config, the plan, the enabled terms, dx, h, dt and the version.
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import time as _time
 from pathlib import Path
 
@@ -28,6 +29,7 @@ import netCDF4
 import numpy as np
 
 from .errors import InputError
+from .runfiles import RunFiles, write_error
 from .fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
 
 
@@ -45,8 +47,8 @@ def open_run(path: str | Path, load: bool = False):
         raise InputError(f"path: expected a file path (str or pathlib.Path), got "
                          f"{type(path).__name__} {path!r}")
     path = Path(path)
-    if not path.exists() and Path(str(path) + ".partial").exists():
-        path = Path(str(path) + ".partial")
+    if not path.exists() and RunFiles(path).partial.exists():
+        path = RunFiles(path).partial
     if not path.is_file():
         raise InputError(f"{path}: no such file (a netCDF output of `hydrosph run`)")
     try:
@@ -93,7 +95,7 @@ class OutputWriter:
                  capacity: tuple[int, int], tmp: Path | None = None):
         self.path = Path(path)
         self.sim = sim
-        self.tmp = tmp or self.path.with_name(self.path.name + ".partial")
+        self.tmp = tmp or RunFiles(self.path).partial
         self.capacity = capacity
         self.fields = frame_fields(sim)
         self.ds = None
@@ -109,8 +111,6 @@ class OutputWriter:
             if self.ds is not None:
                 self.ds.close()
             self.tmp.unlink(missing_ok=True)
-            from .runfiles import write_error
-
             raise write_error(self.tmp, exc, 0) from None
         self.nframe = 0
         self.nprobe = 0
@@ -123,7 +123,7 @@ class OutputWriter:
         output, so it needs no more disk space than the run had)."""
         self = cls.__new__(cls)
         self.path, self.sim = Path(path), sim
-        self.tmp = self.path.with_name(self.path.name + ".partial")
+        self.tmp = RunFiles(self.path).partial
         self.fields = frame_fields(sim)
         self.ds = netCDF4.Dataset(self.tmp, "a")
         ds = self.ds
@@ -297,9 +297,11 @@ def _allocate(ds) -> None:
     ds.sync()
 
 
+@functools.lru_cache(maxsize=1)
 def source_commit() -> str:
     """The git commit of the hydrosph code that runs (``+dirty`` with uncommitted changes to
-    tracked files), or why there is none: the provenance of a run's numbers."""
+    tracked files), or why there is none: the provenance of a run's numbers. Asked of git once
+    per process (the code a process runs is the code it imported)."""
     import subprocess
 
     here = Path(__file__).resolve().parent

@@ -164,6 +164,11 @@ def build_registry(pm: pluggy.PluginManager) -> Registry:
     return reg
 
 
+def registry_or_default(registry: Registry | None = None) -> Registry:
+    """``registry``, or the process-wide one of the installed plugins."""
+    return default_registry()[1] if registry is None else registry
+
+
 @lru_cache(maxsize=1)
 def default_registry() -> tuple[pluggy.PluginManager, Registry]:
     """The process-wide plugin manager and registry (built once, on first use)."""

@@ -46,6 +46,25 @@ class RunFiles:
                 path.unlink(missing_ok=True)
 
 
+def lock_holder(lock: Path) -> str | None:
+    """What the process holding a run's lock wrote into it (its pid and host), or None when no
+    process holds it (also when there is no lock file). The kernel drops the lock when its
+    process ends, kill -9 included; works across machines that share the folder's locks."""
+    import fcntl
+
+    try:
+        fh = open(lock)
+    except OSError:
+        return None
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return fh.read().strip()
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return None
+
+
 def check_start(files: RunFiles, overwrite: bool, resume: bool) -> Path | None:
     """What a run may start from: None (a new run), or the output to resume (``OUT.partial``,
     or a completed ``OUT`` whose ``time.t_end`` is extended). Refuses, naming the way out, to

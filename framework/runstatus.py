@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .runfiles import RunFiles, lock_holder
+
 
 def _last(ds, name: str) -> float | None:
     """The last value of a coordinate/variable, None when it is absent or empty."""
@@ -31,26 +33,16 @@ def _activity(source: Path, status: str) -> str | None:
     belongs to ``OUT``; the kernel drops the lock when the process ends, also on kill -9.)"""
     if status != "running":
         return None
-    name = source.name.removesuffix(".partial")
-    lock = source.with_name(name + ".lock")
-    stopped = ("stopped: the file says running but no process writes it (killed?); continue "
-               "it with --resume")
-    if not lock.exists():
-        return stopped
-    import fcntl
-
-    with open(lock) as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        except OSError:
-            return f"running ({fh.read().strip()})"
-        fcntl.flock(fh, fcntl.LOCK_UN)
-    return stopped
+    holder = lock_holder(RunFiles(source.with_name(source.name.removesuffix(".partial"))).lock)
+    if holder is not None:
+        return f"running ({holder})"
+    return ("stopped: the file says running but no process writes it (killed?); continue it "
+            "with --resume")
 
 
 def _newer_partial(source: Path) -> str | None:
     """A completed ``OUT`` with an ``OUT.partial`` beside it: a resumed extension."""
-    partial = source.with_name(source.name + ".partial")
+    partial = RunFiles(source).partial
     if source.suffix != ".partial" and partial.exists():
         return f"{partial} beside it continues this run (hydrosph status {partial})"
     return None

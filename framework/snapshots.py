@@ -178,12 +178,16 @@ def extent(ds, frames, margin: float = 4.0) -> tuple[float, float, float, float]
     around (the walls nearby show; a long empty tank does not)."""
     dx = float(ds.attrs["dx"])
     keep = ds["phase"].values.astype(str) != "wall"
-    keep = keep if keep.any() else np.ones_like(keep)
-    pos = np.concatenate([ds["position"].isel(time=k).values[keep] for k in frames])
-    pos = pos[np.isfinite(pos).all(axis=1)]
+    pos = _positions(ds, frames, keep if keep.any() else np.ones_like(keep))
     (x0, y0), (x1, y1) = pos.min(axis=0), pos.max(axis=0)
     d = margin * dx
     return x0 - d, x1 + d, y0 - d, y1 + d
+
+
+def _positions(ds, frames, keep=slice(None)) -> np.ndarray:
+    """The finite positions of the particles ``keep`` in ``frames``, stacked (point, 2) [m]."""
+    pos = np.concatenate([ds["position"].isel(time=k).values[keep] for k in frames])
+    return pos[np.isfinite(pos).all(axis=1)]
 
 
 def _box(ds, frames, box=None) -> tuple[float, float, float, float]:
@@ -194,8 +198,7 @@ def _box(ds, frames, box=None) -> tuple[float, float, float, float]:
     if not (x1 > x0 and y1 > y0):
         raise InputError(f"plot: --extent {x0:g} {x1:g} {y0:g} {y1:g}: give X0 < X1 and "
                          f"Y0 < Y1 [m]")
-    pos = np.concatenate([ds["position"].isel(time=k).values for k in frames])
-    pos = pos[np.isfinite(pos).all(axis=1)]
+    pos = _positions(ds, frames)
     inside = ((pos[:, 0] >= x0) & (pos[:, 0] <= x1) & (pos[:, 1] >= y0) & (pos[:, 1] <= y1))
     if len(pos) and not inside.any():  # an empty picture: say where the particles are
         (a0, b0), (a1, b1) = pos.min(axis=0), pos.max(axis=0)

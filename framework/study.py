@@ -28,6 +28,7 @@ from typing import Any
 import yaml
 from pydantic import Field, ValidationError, field_validator
 
+from .checkpoint import value_at
 from .config import format_validation_error, load_config, read_yaml
 from .errors import ConfigError, HydrosphError
 from .params import Params
@@ -133,8 +134,13 @@ def _check_cli_sets(spec: StudySpec, sets: list[str]) -> None:
                               f"grid); remove it from --set or from the study")
 
 
+def _flow(value) -> str:
+    """``value`` as one line of flow-style YAML (as the --set syntax reads it)."""
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+
+
 def _as_set(key: str, value) -> str:
-    return f"{key}={yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}"
+    return f"{key}={_flow(value)}"
 
 
 def expand(spec: StudySpec, base: Path, common: list[str], registry=None
@@ -156,7 +162,7 @@ def expand(spec: StudySpec, base: Path, common: list[str], registry=None
             except HydrosphError as exc:
                 raise ConfigError(f"variant '{name}': {exc}") from None
             dumped = cfg.model_dump(mode="json")
-            out.append(Variant(name, own, cfg, {names[k]: _value_at(dumped, k) for k in keys}))
+            out.append(Variant(name, own, cfg, {names[k]: _coordinate(dumped, k) for k in keys}))
     seen = [v.name for v in out]
     if len(set(seen)) != len(seen):
         raise ConfigError("two variants get the same name; rename a variant")
@@ -191,7 +197,7 @@ def _fmt(value) -> str:
         return f"{value:g}"
     if isinstance(value, (int, str)):
         return str(value)
-    return yaml.safe_dump(value, default_flow_style=True).strip()
+    return _flow(value)
 
 
 def variant_name(variant: str, point: dict, names: dict[str, str], with_variant: bool) -> str:
@@ -201,9 +207,7 @@ def variant_name(variant: str, point: dict, names: dict[str, str], with_variant:
     return ",".join(parts)
 
 
-def _value_at(tree: dict, dotted: str):
-    for part in dotted.split("."):
-        tree = tree.get(part) if isinstance(tree, dict) else None
-    if isinstance(tree, (dict, list)):
-        return yaml.safe_dump(tree, default_flow_style=True).strip()
-    return tree
+def _coordinate(tree: dict, dotted: str):
+    """The value of a swept key in a resolved config; a mapping or list as flow YAML text."""
+    value = value_at(tree, dotted)
+    return _flow(value) if isinstance(value, (dict, list)) else value

@@ -24,8 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .convergence import FLAGS, convergence, convergence_table
+from .convergence import FLAGS, convergence, convergence_table, fmt
 from .errors import InputError
+from .pluginmanager import registry_or_default
+from .runfiles import RunFiles
 
 __all__ = ["COMPARE_METRICS", "INTERFACE_METRICS", "METRICS_CSV", "METRICS_MD", "PLOT_DIR",
            "REFERENCE_VALUES", "STUDY_FILE", "VariantData", "VariantRecord", "combine",
@@ -154,14 +156,6 @@ class VariantData:
     notes: list = field(default_factory=list)
 
 
-def _registry(registry=None):
-    if registry is None:
-        from .pluginmanager import default_registry
-
-        registry = default_registry()[1]
-    return registry
-
-
 def _one_line(exc: BaseException) -> str:
     return " ".join(f"{type(exc).__name__}: {exc}".split())[:300]
 
@@ -200,7 +194,7 @@ def _read_metrics(ds, out: VariantData, registry) -> None:
     from .references import curves_of
     from .validation import case_type, compare, interface
 
-    reg = _registry(registry)
+    reg = registry_or_default(registry)
     try:
         out.case = case_type(ds)
         entry = reg.cases.get(out.case)
@@ -235,18 +229,18 @@ def read_variant(record: VariantRecord, registry=None) -> VariantData:
     from .output import open_run
 
     out = VariantData()
-    path = Path(record.path)
+    path, partial = Path(record.path), RunFiles(Path(record.path)).partial
     try:
         ds = open_run(path)
     except InputError as exc:
-        out.notes.append(f"output: {_one_line(exc)}" if path.exists()
-                         or Path(f"{path}.partial").exists() else "no output file")
+        out.notes.append(f"output: {_one_line(exc)}" if path.exists() or partial.exists()
+                         else "no output file")
         return out
     except Exception as exc:
         out.notes.append(f"output: {_one_line(exc)}")
         return out
     try:
-        out.file = path.name if path.exists() else f"{path.name}.partial"
+        out.file = path.name if path.exists() else partial.name
         _read_series(ds, out)
         _read_metrics(ds, out, registry)
     except Exception as exc:
@@ -507,10 +501,11 @@ def _dataset(records: list[VariantRecord], reads: list[VariantData], params: lis
     series = _series_variables(reads)
     ref_coords, ref_data = _compare_variables(reads)
     coords = {**_variant_coords(records, params, refinement), **series["coords"], **ref_coords}
+    iface = _interface_variables(reads)
     data = {**_run_variables(records, reads), **_sampling_variables(reads), **series["data"],
-            **_interface_variables(reads), **ref_data}
+            **iface, **ref_data}
     ds = xr.Dataset(data, coords=coords)
-    metrics = [m for m in (*ref_data, *_interface_variables(reads)) if m not in NOT_CONVERGED]
+    metrics = [m for m in (*ref_data, *iface) if m not in NOT_CONVERGED]
     ds.attrs.update({
         "title": "hydrosph study", "Conventions": "CF-1.8", "source": f"hydrosph {__version__}",
         "swept_parameters": json.dumps(params), "scalar_metrics": json.dumps(metrics),
@@ -518,15 +513,6 @@ def _dataset(records: list[VariantRecord], reads: list[VariantData], params: lis
         "cases": ", ".join(sorted({r.case for r in reads if r.case})),
     })
     return ds
-
-
-def _fmt(v) -> str:
-    """A number for a table: 4 significant digits; ``-`` for NaN."""
-    if isinstance(v, (bool, np.bool_)):
-        return str(bool(v))
-    if isinstance(v, (int, float, np.integer, np.floating)):
-        return "-" if np.isnan(v) else f"{v:.4g}"
-    return str(v)
 
 
 def _header(ds, name: str) -> str:
@@ -571,7 +557,7 @@ def metrics_csv(ds) -> str:
 
 
 def _md_table(head: list[str], rows: list[list]) -> list[str]:
-    clean = [[_fmt(c).replace("|", "\\|") for c in row] for row in rows]
+    clean = [[fmt(c).replace("|", "\\|") for c in row] for row in rows]
     return [f"| {' | '.join(head)} |", f"|{'---|' * len(head)}",
             *(f"| {' | '.join(r)} |" for r in clean)]
 
@@ -603,9 +589,9 @@ def _md_references(ds) -> list[str]:
     for k, ref in enumerate(ds.reference.values):
         kind = "target" if bool(ds.target.values[k]) else "comparison"
         out += [f"### {ref} ({kind})", "",
-                f"Reference: peak {_fmt(ds.reference_peak.values[k])} m at "
-                f"{_fmt(ds.reference_t_peak.values[k])} s, onset "
-                f"{_fmt(ds.reference_onset.values[k])} s.", ""]
+                f"Reference: peak {fmt(ds.reference_peak.values[k])} m at "
+                f"{fmt(ds.reference_t_peak.values[k])} s, onset "
+                f"{fmt(ds.reference_onset.values[k])} s.", ""]
         rows = [[v, *(ds[m].values[i, k] for m in names)]
                 for i, v in enumerate(ds.variant.values)]
         out += [*_md_table(["variant", *(_header(ds, m) for m in names)], rows), ""]
@@ -654,7 +640,7 @@ def _reference_curves(ds, registry=None) -> dict:
     if len(cases) != 1:
         return {}
     try:
-        refs = references(cases[0], registry=_registry(registry))
+        refs = references(cases[0], registry=registry_or_default(registry))
     except InputError:
         return {}
     space = [str(s) for s in ds.space.values]

@@ -23,6 +23,8 @@ from pathlib import Path
 
 from .checkpoint import config_differences
 from .errors import ConfigError, HydrosphError, InputError
+from .pluginmanager import registry_or_default
+from .runfiles import RunFiles, lock_holder
 from .study import Study
 
 #: how often the progress display looks at the running variants' outputs [s]
@@ -49,15 +51,15 @@ def run_variant(task: Task) -> dict:
     os.environ.setdefault("NUMBA_NUM_THREADS", str(task.threads))
     import hydrosph
 
-    out = Path(task.out)
-    partial = out.with_name(out.name + ".partial")
+    files = RunFiles(Path(task.out))
+    out, partial = files.out, files.partial
     t0 = _time.perf_counter()
     if out.exists() and not partial.exists():  # a rerun of a task that had completed
         with hydrosph.open_run(out) as ds:
             if ds.attrs.get("status") == "completed":
                 return {"name": task.name, "status": "completed", "error": None,
                         "wall_time_s": _time.perf_counter() - t0}
-    resume = task.resume or (partial.exists() and out.with_name(out.name + ".checkpoint").exists())
+    resume = task.resume or (partial.exists() and files.checkpoint.exists())
     try:   # a rerun by Dask after a worker died continues from the checkpoint
         cfg = hydrosph.load_config(dict(task.config, threads=task.threads))
         ds = hydrosph.run(cfg, out=out, resume=resume, overwrite=task.overwrite or (
@@ -78,8 +80,8 @@ def plan_outputs(study: Study, out_dir: Path) -> dict[str, str]:
 
     actions = {}
     for v in study.variants:
-        out = out_dir / f"{v.name}.nc"
-        partial = out.with_name(out.name + ".partial")
+        files = RunFiles(out_dir / f"{v.name}.nc")
+        out, partial = files.out, files.partial
         existing = out if out.exists() else partial if partial.exists() else None
         if existing is None:
             actions[v.name] = "start"
@@ -96,8 +98,7 @@ def plan_outputs(study: Study, out_dir: Path) -> dict[str, str]:
                              f"config or the study changed; remove the old outputs or choose "
                              f"another -o folder, so results are not mixed")
         done = existing == out and status == "completed"
-        has_ckpt = out.with_name(out.name + ".checkpoint").exists()
-        actions[v.name] = "done" if done else "resume" if has_ckpt else "start"
+        actions[v.name] = "done" if done else "resume" if files.checkpoint.exists() else "start"
     return actions
 
 
@@ -107,16 +108,10 @@ def check_variants(study: Study, registry=None) -> None:
 
     for v in study.variants:
         try:
-            preflight(v.config, registry or _registry(), unsafe_dx=study.spec.unsafe_dx,
+            preflight(v.config, registry_or_default(registry), unsafe_dx=study.spec.unsafe_dx,
                       unsafe_dt=study.spec.unsafe_dt)
         except HydrosphError as exc:
             raise ConfigError(f"variant '{v.name}': {exc}") from None
-
-
-def _registry():
-    from .pluginmanager import default_registry
-
-    return default_registry()[1]
 
 
 def make_client(scheduler: str | None, workers: int | None, threads_per_run: int):
@@ -154,32 +149,14 @@ def submit(client, study: Study, out_dir: Path, actions: dict, threads: int) -> 
 
 def variant_time(path: Path) -> float | None:
     """The simulated time of a running variant's last frame (None before the first)."""
-    partial = path.with_name(path.name + ".partial")
     try:
         import netCDF4
 
-        with netCDF4.Dataset(partial) as ds:
+        with netCDF4.Dataset(RunFiles(path).partial) as ds:
             n = int(ds["frames_written"][...])
             return float(ds["time"][n - 1]) if n else None
     except Exception:  # not there yet, or being created: no time to show
         return None
-
-
-def _locked(lock: Path) -> bool:
-    """Whether a process holds a run's lock (the variant is running, on any machine that
-    shares the folder's file locks)."""
-    import fcntl
-
-    try:
-        with open(lock) as fh:
-            try:
-                fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
-            except OSError:
-                return True
-            fcntl.flock(fh, fcntl.LOCK_UN)
-    except OSError:
-        return False
-    return False
 
 
 def _say(text: str) -> None:
@@ -280,7 +257,7 @@ def _result_of(name: str, fut) -> dict:
 def progress_line(client, futures: dict, pending: set, results: dict, out_dir: Path,
                   t_end: dict) -> str:
     """``study: 3 done, 1 failed, 2 running (a t=0.05/0.2 s, b -), 4 queued``."""
-    running = [n for n in pending if _locked(out_dir / f"{n}.nc.lock")]
+    running = [n for n in pending if lock_holder(RunFiles(out_dir / f"{n}.nc").lock) is not None]
     shown = []
     for n in sorted(running):
         t = variant_time(out_dir / f"{n}.nc")

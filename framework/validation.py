@@ -15,19 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .pluginmanager import registry_or_default
 from .references import COMPONENTS, Series, curves_of, load, targets_of
 
 __all__ = ["Series", "case_class", "case_type", "compare", "interface", "interface_table",
            "metrics", "onset", "plot", "references", "run_series"]
-
-
-def _registry(registry=None):
-    """``registry``, or the process-wide one of the installed plugins."""
-    if registry is None:
-        from .pluginmanager import default_registry
-
-        registry = default_registry()[1]
-    return registry
 
 
 def _source(ds) -> str:
@@ -64,7 +56,7 @@ def resolution_note(ds, registry=None) -> str | None:
     ``estimate`` (None when it cannot tell): below :data:`COARSE_ACROSS` particles across, a
     warning that the run is a coarse look and where the full-resolution comparison is."""
     cfg = _stored_config(ds)
-    reg = _registry(registry)
+    reg = registry_or_default(registry)
     case = (cfg.get("case") or {}).get("type")
     entry = reg.cases.get(case or "")
     if entry is None or getattr(entry.obj, "estimate", None) is None:
@@ -93,7 +85,7 @@ def resolution_note(ds, registry=None) -> str | None:
 
 def case_class(case: str, registry=None) -> type:
     """The registered class of case type ``case``, which must declare reference curves."""
-    reg = _registry(registry)
+    reg = registry_or_default(registry)
     declared = sorted(n for n, e in reg.cases.items() if curves_of(e.obj))
     listing = ", ".join(declared) or "none"
     if not case:
@@ -270,7 +262,7 @@ def _phases(ds, materials: dict, registry=None) -> np.ndarray:
         phase = ds["phase"]
         return np.asarray((phase.isel(time=0) if "time" in phase.dims else phase).values,
                           dtype=str)
-    reg = _registry(registry)
+    reg = registry_or_default(registry)
     by_material = {}
     for name, m in materials.items():
         kind = (m or {}).get("type", "")
@@ -287,7 +279,7 @@ def _reference_density(ds, materials: dict, registry=None) -> np.ndarray:
     material's registered type (``Material.properties``), whatever its parameters are called."""
     if "rho0" in ds.variables:
         return np.asarray(ds["rho0"].values, dtype=float)
-    reg = _registry(registry)
+    reg = registry_or_default(registry)
     by_material = {}
     for name, m in materials.items():
         entry = reg.materials.get((m or {}).get("type", ""))
