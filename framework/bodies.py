@@ -90,6 +90,7 @@ class Particles:
     sound_speed_max: float    # the largest c0 [m s-1] of the materials in use
     signal_speed_max: float   # the fastest wave [m s-1] (P-wave speed in solids)
     body_offset: dict[str, int] = field(default_factory=dict)
+    signal_speeds: list[float] = field(default_factory=list)  # per body [m s-1]
 
     @property
     def bodies(self) -> list[Body]:
@@ -131,4 +132,5 @@ def build_particles(config, registry, geometry: CaseGeometry, dx: float) -> Part
     for b, r in zip(bodies, rows):
         A["m"][r.rows] = A["rho"][r.rows] * (dx ** 2 if b.volume is None else b.volume)
     return Particles(store, geometry, rows, max(c for c, _ in speeds),
-                     max(s for _, s in speeds), {r.name: r.rows.start for r in rows})
+                     max(s for _, s in speeds), {r.name: r.rows.start for r in rows},
+                     [s for _, s in speeds])

@@ -2,7 +2,8 @@
 
 A checkpoint holds every array of the particle store (state, rates of the last evaluation and
 derived fields, in the current row order, with the particle ids), the neighbour list and its
-reference positions, the integrator's own state, the time loop's position (time, step, the next
+reference positions, the integrator's own state (``checkpoint_state()``, JSON, and
+``checkpoint_arrays()``, arrays: the fast rates of the multi-rate integrator), the time loop's position (time, step, the next
 frame and probe times, the frames and samples written) and what the run was made from (the
 resolved config, a fingerprint of the generated passes and of the plugin sources, the bodies).
 It is one ``.npz`` file next to the output, ``OUT.checkpoint``, written to a temporary file,
@@ -69,6 +70,8 @@ def save(path: Path, sim, loop: dict) -> None:
     arrays.update(pid=sim.store.pid, index_of=sim.store.index_of, nl_start=nl.start,
                   nl_nbr=nl.nbr, nl_x_ref=nl.x_ref if nl.x_ref is not None else np.zeros((0, 2)))
     integ = getattr(sim.integrator, "checkpoint_state", None)
+    own = getattr(sim.integrator, "checkpoint_arrays", None)
+    arrays.update({f"integrator__{k}": v for k, v in (own() if own else {}).items()})
     meta = {"format": FORMAT, "config": sim.config.model_dump(mode="json"),
             "fingerprint": fingerprint(sim), "bodies": sim.bodies_hash, "t": sim.t,
             "step": sim.step_count, "rates_current": sim.rates_current,
@@ -164,5 +167,8 @@ def restore(sim, ckpt: Checkpoint) -> dict:
     sim.t, sim.step_count, sim.rates_current = meta["t"], meta["step"], meta["rates_current"]
     if meta.get("integrator") is not None:
         sim.integrator.restore_state(meta["integrator"])
+    own = {k.split("__", 1)[1]: a for k, a in ckpt.arrays.items() if k.startswith("integrator__")}
+    if own:
+        sim.integrator.restore_arrays(own)
     sim.refresh_rows()
     return meta["loop"]

@@ -46,6 +46,31 @@ def cmd_validate(args) -> int:
     return EXIT_OK
 
 
+def _print_time(cfg, sim) -> None:
+    """The time-stepping lines of ``hydrosph plan`` (with multirate, the solids' sub-plan)."""
+    tc, dt = cfg.time, cfg.step_dt()
+    steps = f" ({int(round(tc.t_end / dt))} steps)" if dt else ""
+    if not cfg.subcycles_solids:
+        solid = f" (time.dt / solid_substeps {tc.solid_substeps})" if dt and dt != tc.dt else ""
+        print(f"time: {tc.integrator}, dt = {dt if dt else 'adaptive'} s{solid}, t_end = "
+              f"{tc.t_end:g} s{steps}")
+        return
+    n = tc.solid_substeps
+    sub = f"{n} sub-steps" + (f" of {tc.dt / n:.4g} s" if dt and n != "auto" else
+                              " (auto: from the solids' CFL limit)" if n == "auto" else "")
+    print(f"time: {tc.integrator}, water and walls dt = {dt if dt else 'adaptive'} s{steps}, t_end = "
+          f"{tc.t_end:g} s; solids {sub} per step")
+    if sim.solid is None:
+        print("  no solid body next to other bodies here: nothing is sub-cycled, every "
+              "particle steps dt")
+        return
+    text = sim.solid.plan.explain().splitlines()
+    print("Solid sub-step plan (the plan's terms cut to the solid rows and the pairs between "
+          "solid particles; what the water and the walls do to the solids is held over the "
+          "sub-steps):")
+    print("\n".join("  " + line for line in text[1:]))
+
+
 def cmd_plan(args) -> int:
     cfg = _load(args)
     from .preflight import preflight
@@ -59,9 +84,7 @@ def cmd_plan(args) -> int:
           f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
           f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")
     print(sim.plan.explain(sim.integrated_names()))
-    dt = cfg.time.dt
-    print(f"time: {cfg.time.integrator}, dt = {dt if dt else 'adaptive'} s, t_end = "
-          f"{cfg.time.t_end:g} s" + (f" ({int(round(cfg.time.t_end / dt))} steps)" if dt else ""))
+    _print_time(cfg, sim)
     diag = sim.diagnostics
     if diag.probe_names:
         print("probes: " + ", ".join(diag.probe_names))

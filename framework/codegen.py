@@ -38,7 +38,7 @@ import numpy as np
 from . import jit
 from .scheduler import Pass, Plan
 
-CODEGEN_VERSION = "4"  # 4: body results unpacked into t{k}_{c} (arity checked at compile time)
+CODEGEN_VERSION = "5"  # 5: drivers over a list of rows (the solid sub-step of multirate)
 
 
 def cache_dir() -> Path:
@@ -54,7 +54,9 @@ class PassSpec:
     """What the generated driver of one pass depends on (besides the terms' own code).
 
     masks[k] / rows[k]: term k is restricted to some body pairs / rows; const_names[k]: the
-    names of term k's constants, in the order of ``CV``."""
+    names of term k's constants, in the order of ``CV``; subset: the driver loops over the
+    rows listed in its last argument ``S`` only (the solid sub-step of the multirate
+    integrator), not over every particle."""
 
     pass_: Pass
     plan: Plan
@@ -62,6 +64,7 @@ class PassSpec:
     masks: tuple[bool, ...]
     rows: tuple[bool, ...]
     const_names: tuple[tuple[str, ...], ...]
+    subset: bool = False
 
     def outputs(self, k: int) -> list[str]:
         """The fields term k returns values for, in order: writes, overrides, constrains,
@@ -94,7 +97,7 @@ def generate_pass_source(spec: PassSpec) -> tuple[str, dict]:
 
     Names of the generated locals: per term k ``c{k}`` (constants), ``m{k}``/``rm{k}``/``row{k}``
     (pair mask, row mask, row flag), ``t{k}_{c}`` (body results), ``s{k}_{c}`` (own sums),
-    ``u{k}_{c}`` (finish results); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``kk, j,
+    ``u{k}_{c}`` (finish results); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``ii, kk, j,
     xij, yij, r2, r, w, dw, gx, gy, cx, cy, sx, sy, gi, gj``. No per-term pattern may match a
     loop local (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared
     distance).
@@ -163,10 +166,10 @@ def particle_driver(src: _Src, spec: PassSpec) -> None:
     """One parallel loop over the particles; each term's results stored on its rows."""
     fields = spec.plan.fields
     masked = any(spec.masks)
-    src(0, "def run(f, CV, M):")
+    src(0, "def run(f, CV, M, S):" if spec.subset else "def run(f, CV, M):")
     src(1, "n = f.x.shape[0]")
     _prologue(src, spec, masked)
-    src(1, "for i in prange(n):")
+    _row_loop(src, spec)
     if masked:
         src(2, "gi = g[i]")
     _constants(src, spec)
@@ -185,18 +188,28 @@ def particle_driver(src: _Src, spec: PassSpec) -> None:
                     pos += 1
 
 
+def _row_loop(src: _Src, spec: PassSpec) -> None:
+    """The parallel loop header: every row, or the rows listed in ``S``."""
+    if spec.subset:
+        src(1, "for ii in prange(S.shape[0]):")
+        src(2, "i = S[ii]")
+    else:
+        src(1, "for i in prange(n):")
+
+
 def pair_driver(src: _Src, spec: PassSpec) -> None:
     """The gather loop: for each row i, every neighbour j; sums in locals, stored on row i."""
     p, plan = spec.pass_, spec.plan
     masked = any(spec.masks) or any(spec.rows)
     modes = [plan.gradient_of(t) for t in p.terms]
-    src(0, "def run(start, nbr, h, r2max, f, CV, M, R):")
+    src(0, "def run(start, nbr, h, r2max, f, CV, M, R, S):" if spec.subset else
+        "def run(start, nbr, h, r2max, f, CV, M, R):")
     src(1, "n = start.shape[0] - 1")
     src(1, "x = f.x")
     _prologue(src, spec, masked)
     if "corrected" in modes or "symmetric" in modes:
         src(1, f"L = f.{plan.corrector}")
-    src(1, "for i in prange(n):")
+    _row_loop(src, spec)
     if masked:
         src(2, "gi = g[i]")
     _constants(src, spec)

@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 import yaml
-from pydantic import BaseModel, Field, ValidationError, create_model, model_validator
+from pydantic import (BaseModel, Field, ValidationError, create_model, field_validator,
+                      model_validator)
 
 from .errors import ConfigError
 from .fields import DEFAULT_OUTPUT
@@ -85,7 +86,23 @@ class TimeConfig(Strict):
                        "h / (c + |v|max) is refused unless --unsafe-dt) [1]")
     t_end: float = Field(gt=0, le=1e6, description="simulated end time [s]")
     integrator: str = Field("leapfrog", description="time integrator (see `hydrosph plugins`)")
+    solid_substeps: int | Literal["auto"] = Field(
+        1, description="the elastic solids step time.dt / solid_substeps. With "
+        "a multi-rate time.integrator the water and walls step time.dt and each solid takes this "
+        "many sub-steps per step ('auto': as many as the solids' own CFL limit needs); a "
+        "single-rate integrator steps every particle at time.dt / solid_substeps, so switching "
+        "the integrator keeps the solids' step (with time.dt: null a single-rate step is "
+        "the CFL limit of every particle, the solids' included, and this has no effect) [1]")
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps (benchmarks)")
+
+    @field_validator("solid_substeps", mode="before")
+    @classmethod
+    def _substeps(cls, value):
+        ok = value == "auto" or (isinstance(value, int) and not isinstance(value, bool)
+                                 and 1 <= value <= 1000)
+        if not ok:
+            raise ValueError("must be 'auto' or a whole number from 1 to 1000")
+        return value
 
 
 class OutputConfig(Strict):
@@ -185,11 +202,30 @@ class RunConfigBase(Strict):
             if name not in table:
                 raise field_error(where, f"unknown {kind} {name!r}; available: "
                                          f"{', '.join(sorted(table))}")
+        if self.time.solid_substeps == "auto" and not self.subcycles_solids:
+            raise field_error("time.solid_substeps", f"'auto' needs a multi-rate integrator "
+                              f"(the {self.time.integrator!r} integrator steps every particle "
+                              f"at time.dt / solid_substeps): give a number, or a time.integrator that "
+                              f"sub-cycles the solids (`hydrosph plugins` lists them)")
         if self.time.dt is not None and self.time.dt > self.time.t_end:
             raise field_error("time.dt", f"{self.time.dt:g} s is larger than time.t_end "
                                          f"({self.time.t_end:g} s)")
         _check_output_fields(self.output.fields, reg)
         return self
+
+    @property
+    def subcycles_solids(self) -> bool:
+        """Whether the integrator sub-cycles the solids (``Integrator.subcycles_solids``)."""
+        return bool(getattr(type(self)._registry.integrators[self.time.integrator].obj,
+                            "subcycles_solids", False))
+
+    def step_dt(self) -> float | None:
+        """The time loop's fixed step [s] (None: adaptive): ``time.dt``, or for a single-rate
+        integrator the solids' step ``time.dt / time.solid_substeps``."""
+        tc = self.time
+        if tc.dt is None or self.subcycles_solids:
+            return tc.dt
+        return tc.dt / tc.solid_substeps
 
     def listed_terms(self) -> dict[str, Any]:
         """Every term listed under ``terms:``, enabled or not, by name."""

@@ -96,9 +96,19 @@ class Integrator:
     ``sim.f.x`` with ``sim.drift_velocity()`` and every ``(state, rate)`` pair of
     ``sim.integrated``, calling ``sim.evaluate()`` for the rates (it sets
     ``sim.rates_current``; set it to False when the stored rates do not belong to the new
-    state)."""
+    state).
+
+    ``subcycles_solids = True`` declares that it sub-cycles the elastic solids: the simulation then
+    builds the solids' sub-plan (``sim.solid``: :class:`hydrosph.subcycle.SolidSubstep`,
+    ``sim.solid_substeps(dt)``), takes the loop's step from the other particles' CFL limit
+    and steps at ``time.dt`` (a single-rate integrator steps at ``time.dt /
+    time.solid_substeps``). State an integrator keeps between steps goes into checkpoints
+    through ``checkpoint_state()`` (JSON; back with ``restore_state``) and
+    ``checkpoint_arrays()`` (name -> array; back with ``restore_arrays``), so that a resumed
+    run continues bit-identically."""
 
     type: ClassVar[str] = ""
+    subcycles_solids: ClassVar[bool] = False
 
     def step(self, sim, dt: float) -> None:
         raise NotImplementedError

@@ -40,6 +40,7 @@ class CompiledPass:
     consts: dict[int, dict[str, float]]  # term index -> its constants
     flat: np.ndarray                     # every constant, in the order of the generated CV
     masks: tuple                         # the M (and, for pair passes, R) arguments
+    rows: np.ndarray | None = None       # the rows a subset driver loops over (S)
 
     @property
     def pass_(self):
@@ -54,9 +55,10 @@ class CompiledPass:
         return self.spec.pass_.kind
 
     def arguments(self, f, nl, h: float, r2max: float) -> tuple:
+        tail = (self.rows,) if self.spec.subset else ()
         if self.kind == "pair":
-            return (nl.start, nl.nbr, h, r2max, f, self.flat, *self.masks)
-        return (f, self.flat, *self.masks)
+            return (nl.start, nl.nbr, h, r2max, f, self.flat, *self.masks, *tail)
+        return (f, self.flat, *self.masks, *tail)
 
     def __call__(self, f, nl, h: float, r2max: float) -> None:
         self.func(*self.arguments(f, nl, h, r2max))
@@ -73,23 +75,76 @@ def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
     for p in plan.passes:
         sel = [selection.of_pair_term(t) if p.kind == "pair" else
                (selection.of_particle_term(t), None) for t in p.terms]
-        consts = {k: _constants(t, ctx) for k, t in enumerate(p.terms)}
-        if f is None:
-            continue
-        spec = PassSpec(p, plan, kernel, tuple(m is not None for m, _ in sel),
-                        tuple(r is not None for _, r in sel),
-                        tuple(tuple(consts[k]) for k in range(len(p.terms))))
-        func, source, cached = load_pass(spec)
-        flat = np.array([float(v) for k in range(len(p.terms)) for v in consts[k].values()]
-                        or [0.0])
-        dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
-        masks = (tuple(m if m is not None else dummy for m, _ in sel),)
-        if p.kind == "pair":
-            masks += (tuple(r if r is not None else dummy[0] for _, r in sel),)
-        cp = CompiledPass(spec, func, source, cached, consts, flat, masks)
-        _compile_now(cp, f, nl, h, r2max)
-        (after if p.stage in AFTER_STEP else rates).append(cp)
+        cp = _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max)
+        if cp is not None:
+            (after if p.stage in AFTER_STEP else rates).append(cp)
     return rates, after
+
+
+def restrict(plan, selection, only: np.ndarray, within: str | None = None):
+    """The sub-plan of the bodies flagged in ``only`` (a 0/1 array over bodies): every term
+    of the rate evaluation with its rows cut to those bodies and its pairs to pairs inside
+    them; terms left with nothing to do are dropped, and so are the constraint stages.
+
+    Returns ``(sub-plan, selections)``: a :class:`~hydrosph.scheduler.Plan` whose passes hold
+    the kept terms (``Plan.explain`` shows it) and, per pass, each kept term's (pair mask,
+    row mask) as the drivers take them. This is the plan of the multirate integrator's solid
+    sub-step: derived from the terms' declared selections, never from a list per case.
+    ``within`` names the bodies for ``explain``."""
+    from .scheduler import Pass, Plan
+
+    keep = only.astype(bool)
+    inside = np.outer(keep, keep)
+    passes, sels = [], []
+    for p in plan.passes:
+        if p.stage in AFTER_STEP:
+            continue
+        terms, sel = [], []
+        for t in p.terms:
+            if p.kind == "pair":
+                m, r = selection.of_pair_term(t)
+                m = inside if m is None else inside & (m != 0)
+            else:
+                m, r = None, selection.of_particle_term(t)
+            r = keep if r is None else keep & (r != 0)
+            if not r.any() or (m is not None and not m[r].any()):
+                continue  # nothing of this term acts inside the bodies
+            terms.append(t)
+            sel.append((None if m is None or m.all() else m.astype(np.uint8),
+                        None if r[keep].all() else r.astype(np.uint8)))
+        if terms:
+            passes.append(Pass(p.stage, p.kind, tuple(terms)))
+            sels.append(sel)
+    return Plan(tuple(passes), plan.provided, plan.fields, plan.corrector, within), sels
+
+
+def compile_subset(sub, sels, kernel, ctx, f, nl, h: float, r2max: float,
+                   rows: np.ndarray) -> list[CompiledPass]:
+    """The passes of a :func:`restrict`-ed plan, compiled as drivers over the listed
+    ``rows`` (``CompiledPass.rows``; set it again when the rows change)."""
+    out = []
+    for p, sel in zip(sub.passes, sels):
+        out.append(_compile_pass(p, sel, sub, kernel, ctx, f, nl, h, r2max, rows=rows))
+    return out
+
+
+def _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, rows=None) -> CompiledPass | None:
+    consts = {k: _constants(t, ctx) for k, t in enumerate(p.terms)}
+    if f is None:
+        return None
+    spec = PassSpec(p, plan, kernel, tuple(m is not None for m, _ in sel),
+                    tuple(r is not None for _, r in sel),
+                    tuple(tuple(consts[k]) for k in range(len(p.terms))), rows is not None)
+    func, source, cached = load_pass(spec)
+    flat = np.array([float(v) for k in range(len(p.terms)) for v in consts[k].values()]
+                    or [0.0])
+    dummy = np.ones((1, 1) if p.kind == "pair" else (1,), dtype=np.uint8)
+    masks = (tuple(m if m is not None else dummy for m, _ in sel),)
+    if p.kind == "pair":
+        masks += (tuple(r if r is not None else dummy[0] for _, r in sel),)
+    cp = CompiledPass(spec, func, source, cached, consts, flat, masks, rows)
+    _compile_now(cp, f, nl, h, r2max)
+    return cp
 
 
 def _constants(t, ctx) -> dict[str, float]:

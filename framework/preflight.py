@@ -146,8 +146,12 @@ def preflight(config, registry, bodies: list[Body] | None = None, out=None, *,
     check_resolution(dx, case.bodies, phases, unsafe_dx)
     per = bytes_per_particle(config, registry)
     check_memory(dx, case.n, per, budget, budget_source)
-    c, cname = signal_speed(config, registry, case.bodies)
+    split = config.subcycles_solids and "solid" in phases and set(phases) != {"solid"}
+    c, cname = signal_speed(config, registry, case.bodies, "other" if split else None)
     dt, limit, steps = check_time(config, h, c, cname, case.speed_max, unsafe_dt)
+    if split:
+        check_solid_step(config, h, *signal_speed(config, registry, case.bodies, "solid"),
+                         case.speed_max, unsafe_dt)
     frames, fields, size = output_size(config, registry, case.n, steps)
     if path is not None:
         check_disk(path, size, frames, case.n)
@@ -444,12 +448,16 @@ def check_memory(dx: float, n: int, per: dict, budget: int | None, source: str) 
         f"fits), or give a larger --memory-budget (memory_budget=) if you know better")
 
 
-def signal_speed(config, registry, bodies) -> tuple[float, str]:
-    """(the fastest signal speed c [m s-1] of the materials the bodies use, that material)."""
+def signal_speed(config, registry, bodies, phase: str | None = None) -> tuple[float, str]:
+    """(the fastest signal speed c [m s-1] of the materials the bodies use, that material);
+    ``phase``: "solid" = of the solid materials only, "other" = of the others."""
     best, name = 0.0, ""
     for mat in dict.fromkeys(b.material for b in bodies):
         params = config.materials[mat]
-        _, c = material_speeds(registry.materials[params.type].obj, params)
+        cls = registry.materials[params.type].obj
+        if phase is not None and (cls.phase == "solid") != (phase == "solid"):
+            continue
+        _, c = material_speeds(cls, params)
         if c > best:
             best, name = c, mat
     return best, name
@@ -461,7 +469,8 @@ def check_time(config, h: float, c: float, cname: str, vmax: float,
     more than :data:`MAX_STEPS` steps and, unless ``unsafe_dt``, a fixed dt above the limit."""
     tc = config.time
     limit = h / max(c + vmax, 1e-300)
-    dt = tc.dt if tc.dt is not None else tc.cfl * limit
+    step = config.step_dt()
+    dt = step if step is not None else tc.cfl * limit
     steps = tc.t_end / dt
     if tc.max_steps is not None:
         steps = min(steps, tc.max_steps)
@@ -472,14 +481,35 @@ def check_time(config, h: float, c: float, cname: str, vmax: float,
                           f"{tc.t_end:g} s, more than {MAX_STEPS:.0e}; use a larger time.dt "
                           f"(the stability limit is {limit:.3g} s), a shorter time.t_end or "
                           f"time.max_steps")
-    if tc.dt is not None and tc.dt > limit * (1 + 1e-9) and not unsafe_dt:
+    if step is not None and step > limit * (1 + 1e-9) and not unsafe_dt:
+        what = "time.dt" if step == tc.dt else (
+            f"the step time.dt / time.solid_substeps ({tc.dt:g} / {tc.solid_substeps})")
         raise ConfigError(
-            f"time.dt = {tc.dt:g} s is {tc.dt / limit:.3g} x the stability limit h / (c + "
+            f"{what} = {step:g} s is {step / limit:.3g} x the stability limit h / (c + "
             f"|v|max) = {limit:.3g} s (h = {h:.3g} m, c = {c:.4g} m/s of material '{cname}', "
             f"|v|max = {vmax:.3g} m/s); use time.dt <= {limit:.3g} s (or null for the "
             f"adaptive step), or pass --unsafe-dt (hydrosph.run(..., unsafe_dt=True)) to run "
             f"it anyway")
     return dt, limit, max(1, math.ceil(steps - 1e-9))
+
+
+def check_solid_step(config, h: float, c: float, cname: str, vmax: float,
+                     unsafe_dt: bool) -> None:
+    """Multirate: the solids' sub-step time.dt / time.solid_substeps within their own limit
+    h / (c + |v|max), c their P-wave speed ('auto' picks enough sub-steps as the run goes)."""
+    tc = config.time
+    if tc.dt is None or tc.solid_substeps == "auto" or unsafe_dt:
+        return
+    limit = h / max(c + vmax, 1e-300)
+    sub = tc.dt / tc.solid_substeps
+    if sub > limit * (1 + 1e-9):
+        need = math.ceil(tc.dt / (tc.cfl * limit))
+        raise ConfigError(
+            f"time.solid_substeps = {tc.solid_substeps}: the solids' sub-step time.dt / "
+            f"{tc.solid_substeps} = {sub:.3g} s is {sub / limit:.3g} x their stability limit "
+            f"h / (c + |v|max) = {limit:.3g} s (c = {c:.4g} m/s, the P-wave speed of material "
+            f"'{cname}'); use time.solid_substeps >= {need} (cfl {tc.cfl:g}) or 'auto', or "
+            f"pass --unsafe-dt to run it anyway")
 
 
 def output_size(config, registry, n: int, steps: int) -> tuple[int, tuple[str, ...], int]:

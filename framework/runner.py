@@ -120,7 +120,7 @@ def _run(config, files: RunFiles, source: Path | None, bodies, progress, registr
     if saved is not None:
         ckpt.check_resumable(saved, sim)
         state = ckpt.restore(sim, saved)
-    schedule = Schedule(config.time, config.output)
+    schedule = Schedule(config.time, config.output, step=config.step_dt())
     capacity = schedule.capacity(None if config.time.dt else sim.stable_dt())[:2]
     writer = _open_output(files, sim, source, state, capacity, checkpoints)
     tc = config.time
@@ -141,8 +141,7 @@ def _open_output(files: RunFiles, sim, source: Path | None, state: dict | None,
     size = frame_bytes(sim, sim.config.output.precision, capacity)
     check_space(files.out.parent, size, f"the output {files.partial}",
                 _checkpoint_bytes(sim) if checkpoints else 0)
-    tc = sim.config.time
-    label = f"{tc.dt:g}" if tc.dt is not None else f"adaptive (cfl={tc.cfl:g})"
+    label = _dt_label(sim.config)
     if source is None:
         return OutputWriter(files.out, sim, __version__, label, capacity)
     tmp = files.partial.with_name(files.partial.name + ".resume")
@@ -170,12 +169,24 @@ def _checkpoint_bytes(sim) -> int:
     return sum(a.nbytes for a in sim.store.arrays.values()) + 8 * (sim.n * 40 + 1000)
 
 
+def _dt_label(config) -> str:
+    """The time step as the output's ``dt`` attribute states it."""
+    tc = config.time
+    if tc.dt is None:
+        label = f"adaptive (cfl={tc.cfl:g})"
+        return label + (f", solids {tc.solid_substeps} sub-steps" if config.subcycles_solids else "")
+    if config.subcycles_solids:
+        return f"{tc.dt:g} (water and walls), {tc.solid_substeps} solid sub-steps"
+    return f"{config.step_dt():g}"
+
+
 def _warn_if_dt_unstable(sim) -> None:
     tc = sim.config.time
-    if tc.dt is not None:
+    dt = sim.config.step_dt()
+    if dt is not None:
         limit = sim.stable_dt()
-        if tc.dt > limit / tc.cfl:
-            print(f"warning: time.dt = {tc.dt:g} s exceeds the acoustic limit h/(c+|v|) = "
+        if dt > limit / tc.cfl:
+            print(f"warning: the step {dt:g} s exceeds the acoustic limit h/(c+|v|) = "
                   f"{limit / tc.cfl:.3g} s; the run will likely be unstable", file=sys.stderr)
 
 

@@ -22,8 +22,10 @@ EXACT_LIMIT = 20_000_000
 class Schedule:
     """The timing rules of one run (``time`` and ``output`` sections of its config)."""
 
-    def __init__(self, time_cfg, output_cfg):
-        self.dt, self.t_end, self.max_steps = time_cfg.dt, time_cfg.t_end, time_cfg.max_steps
+    def __init__(self, time_cfg, output_cfg, step: float | None | str = "time.dt"):
+        """``step``: the loop's fixed step (``RunConfig.step_dt()``; default ``time.dt``)."""
+        self.dt = time_cfg.dt if step == "time.dt" else step
+        self.t_end, self.max_steps = time_cfg.t_end, time_cfg.max_steps
         self.every, self.probe_every = output_cfg.every, output_cfg.probe_every
         self.nsteps = None if self.dt is None else max(1, math.ceil(self.t_end / self.dt - 1e-9))
 

@@ -48,6 +48,8 @@ class Plan:
     fields: object  # FieldCatalogue
     #: the field holding the kernel-gradient correction matrix (None: no corrector enabled)
     corrector: str | None = None
+    #: a sub-plan's restriction (e.g. "the solid bodies"), shown instead of each term's own
+    within: str | None = None
 
     @property
     def terms(self) -> tuple[ActiveTerm, ...]:
@@ -103,6 +105,10 @@ class Plan:
                 n + ("" if n in enabled else " (not enabled)") for n in c.reads_params))
         if kind == "pair" and self.gradient_of(t) != "plain":
             bits.append(f"{self.gradient_of(t)} gradient")
+        if self.within:
+            bits.append(f"on {self.within}" + (" and the pairs between them" if kind == "pair"
+                                               else ""))
+            return bits
         on = t.params.on or c.default_on
         if on:
             bits.append("on " + ", ".join(on))

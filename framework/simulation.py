@@ -19,13 +19,14 @@ from . import jit
 from .bodies import build_geometry, build_particles
 from .checkpoint import bodies_hash
 from .diagnostics import Diagnostics
-from .fields import WALL
+from .fields import SOLID, WALL
 from .neighbours import NeighbourList
 from .particles import Body
 from .passes import compile_plan
 from .preflight import check_output_fields
 from .scheduler import build_plan
 from .selection import Selection
+from .subcycle import SolidSubstep
 from .terms import REFRESHED, PlanContext
 
 
@@ -75,6 +76,7 @@ class Simulation:
                            if s.role == "accumulator" and s.rate_of and n in produced]
         self.has_extra_drift = "v_extra" in produced
         self.integrator = registry.integrators[config.time.integrator].obj()
+        self.solid = SolidSubstep(self, ctx, compile) if SolidSubstep.wanted(self) else None
         self.diagnostics = Diagnostics(self.particles, self.dx)
         self.rates_current = False
         self.t = 0.0
@@ -83,6 +85,8 @@ class Simulation:
         for cp in (*self.passes, *self.after_step):
             self.timings[f"pass:{cp.stage}"] = 0.0
         self.refresh_rows()
+        if self.solid is not None:
+            self.timings["solid substeps"] = 0.0
         self.apply_constraints()  # the initial state obeys the bounds too
         self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 
@@ -113,6 +117,8 @@ class Simulation:
         self.fixed_rows = rows if rows.size else None
         rows = np.flatnonzero(A["phase"] == WALL)
         self.wall_rows = rows if rows.size else None
+        if self.solid is not None and self.solid.passes:
+            self.solid.refresh(A)
 
     # ------------------------------------------------------------------ stepping
     def evaluate(self) -> None:
@@ -134,6 +140,10 @@ class Simulation:
             for name in self.accumulators:
                 A[name][self.wall_rows] = 0.0
         self.rates_current = True
+
+    def evaluate_solids(self) -> None:
+        """The solids' own rates only (the multi-rate sub-step; :mod:`hydrosph.subcycle`)."""
+        self.solid.evaluate(self)
 
     def _run(self, cp) -> None:
         t0 = _time.perf_counter()
@@ -172,17 +182,38 @@ class Simulation:
             self.nl.build(self.store.arrays["x"])
             self.timings["neighbours"] += _time.perf_counter() - t0
 
-    def stable_dt(self) -> float:
+    def stable_dt(self, phase: str | None = None) -> float:
         """CFL limit: cfl * min(h / (c + |v|max), sqrt(h / |a|max)), c the fastest signal speed
-        of the materials in use (``Material.signal_speed``: c0, or the P-wave speed of a solid)."""
+        of the materials in use (``Material.signal_speed``: c0, or the P-wave speed of a solid).
+
+        ``phase``: "solid" = over the solid particles only, "other" = over the rest; default:
+        every particle, or for a multirate integrator (which sub-cycles the solids) "other"."""
+        if phase is None and self.solid is not None:
+            phase = "other"
         A = self.store.arrays
-        vmax = float(np.sqrt((A["v"] ** 2).sum(axis=1).max()))
-        dt = self.h / max(self.particles.signal_speed_max + vmax, 1e-300)
-        if self.rates_current:
-            amax = float(np.sqrt((A["a"] ** 2).sum(axis=1).max()))
+        v, a, c = A["v"], A["a"], self.particles.signal_speed_max
+        if phase is not None:
+            solid = A["phase"] == SOLID
+            rows = solid if phase == "solid" else ~solid
+            v, a = v[rows], a[rows]
+            speeds = [s for s, r in zip(self.particles.signal_speeds, self.particles.rows)
+                      if (r.phase == "solid") == (phase == "solid")]
+            c = max(speeds, default=0.0)
+        vmax = float(np.sqrt((v ** 2).sum(axis=1).max())) if len(v) else 0.0
+        dt = self.h / max(c + vmax, 1e-300)
+        if self.rates_current and len(a):
+            amax = float(np.sqrt((a ** 2).sum(axis=1).max()))
             if amax > 0:
                 dt = min(dt, math.sqrt(self.h / amax))
         return self.config.time.cfl * dt
+
+    def solid_substeps(self, dt: float) -> int:
+        """Sub-steps of the solids in a step ``dt`` (``time.solid_substeps``; 'auto': enough
+        for the solids' CFL limit)."""
+        n = self.config.time.solid_substeps
+        if n == "auto":
+            n = max(1, math.ceil(dt / self.stable_dt("solid") * (1 - 1e-9)))
+        return n
 
     def step(self, dt: float) -> None:
         self.prepare_step()

@@ -12,11 +12,35 @@ Second order in x and v, time-reversible for velocity-independent forces.
 
 symplectic_euler: v += dt a (and rho, tau alike), then x += dt v. First order, one evaluation.
 
+multirate: leapfrog for the water and the walls at dt, with the elastic solids sub-cycled
+(``time.solid_substeps`` sub-steps of dt / N), as an r-RESPA splitting (Tuckerman, Berne &
+Martyna 1992; the fluid-structure form of Zhang, Rezavand & Hu 2021, J. Comput. Phys. 429,
+110028). A solid particle's rate is split into its *fast* part, what the solid's own sub-plan
+gives (pairs between solid particles, the solids' particle terms: ``Simulation.evaluate_solids``)
+and the *slow* rest, which is what the water and the walls do to it (pressure, viscosity,
+repulsion, Eq 31's density rate)::
+
+    fast_n = rates of the solid sub-plan,  slow_n = rates_n - fast_n      (solid rows)
+    water, walls: y += dt/2 r_n ;  x += dt v                              (one leapfrog step)
+    solids:       y += dt/2 slow_n, then N sub-steps of d = dt / N:
+                    y += d/2 fast ; x += d v ; fast <- solid sub-plan ; y += d/2 fast
+    rates_{n+1} at the predicted state, fast_{n+1}, slow_{n+1}
+    water, walls: y += dt/2 r_{n+1} ;  solids: y += dt/2 slow_{n+1}
+
+The water's force on a solid and the solid's on the water are evaluated together, in the same
+configuration, and both act for the same dt/2 + dt/2, so the coupling conserves the momentum
+of the coupled system to round-off (the slow rates are the full rates minus the fast ones,
+which sum to zero momentum by the pair terms' antisymmetry). The last sub-step's second kick
+uses fast_{n+1}, so N sub-steps cost N evaluations of the solid sub-plan. A run without a solid
+or without anything else steps exactly as leapfrog.
+
 Particles move with ``sim.drift_velocity()``: v, plus ``v_extra`` when a term (e.g. ``xsph``)
 produces it. Clamped particles (``fixed``) have a = 0, v = 0 and v_extra = 0: they never move.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from hydrosph.kinds import Integrator
 from hydrosph.pluginmanager import hookimpl
@@ -47,6 +71,87 @@ class Leapfrog(Integrator):
             y += 0.5 * dt * getattr(f, r)
 
 
+class Multirate(Integrator):
+    """Leapfrog for the water at dt, the elastic solids sub-cycled (r-RESPA, see the module
+    docstring); the solids' step is dt / time.solid_substeps."""
+
+    type = "multirate"
+    evaluations_per_step = 1
+    subcycles_solids = True
+
+    def __init__(self):
+        self.fast: dict[str, np.ndarray] = {}  # fast rates of the last evaluation, by particle id
+
+    def step(self, sim, dt: float) -> None:
+        if sim.solid is None:  # no solid next to other bodies: every particle steps alike
+            Leapfrog.step(self, sim, dt)
+            return
+        if not sim.rates_current or not self.fast:
+            sim.evaluate()
+            self._split(sim)
+        A, S, pid = sim.store.arrays, sim.solid.rows, sim.store.pid
+        names = sim.integrated
+        fast = {r: self.fast[r][pid[S]] for _, r in names}
+        slow = {r: A[r][S] - fast[r] for _, r in names}
+        half = {}
+        for s, r in names:  # the water's first kick; the solids' slow one
+            y = A[s]
+            y += 0.5 * dt * A[r]
+            y[S] -= 0.5 * dt * fast[r]
+            half[s] = y.copy()
+        xs = A["x"][S]
+        A["x"][...] += dt * sim.drift_velocity()
+        A["x"][S] = xs
+        n = sim.solid_substeps(dt)
+        d = dt / n
+        for k in range(n):
+            inner = {}
+            for s, r in names:
+                inner[s] = A[s][S] + 0.5 * d * fast[r]
+                A[s][S] = inner[s]
+            A["x"][S] += d * sim.drift_velocity()[S]
+            for s, r in names:  # predicted state for the rates
+                A[s][S] = inner[s] + 0.5 * d * fast[r]
+            if k < n - 1:
+                sim.evaluate_solids()
+                fast = {r: A[r][S].copy() for _, r in names}
+                for s, r in names:
+                    A[s][S] = inner[s] + 0.5 * d * fast[r]
+        for s, r in names:  # predicted state of every particle
+            y = A[s]
+            solid = y[S]
+            y[...] = half[s] + 0.5 * dt * A[r]
+            y[S] = solid + 0.5 * dt * slow[r]
+        sim.evaluate()
+        fast = self._split(sim)
+        for s, r in names:
+            y = A[s]
+            y[...] = half[s] + 0.5 * dt * A[r]
+            y[S] = inner[s] + 0.5 * d * fast[r] + 0.5 * dt * (A[r][S] - fast[r])
+
+    def _split(self, sim) -> dict[str, np.ndarray]:
+        """After a full evaluation: the solids' fast rates at the same state (kept by particle
+        id), every field the solid sub-plan wrote restored to the full evaluation's values."""
+        A, S, pid = sim.store.arrays, sim.solid.rows, sim.store.pid
+        saved = {name: A[name][S].copy()
+                 for name in dict.fromkeys((*sim.solid.written, *sim.accumulators))}
+        sim.evaluate_solids()
+        fast = {r: A[r][S].copy() for _, r in sim.integrated}
+        for name, value in saved.items():
+            A[name][S] = value
+        for r, value in fast.items():
+            if r not in self.fast:
+                self.fast[r] = np.zeros_like(A[r])
+            self.fast[r][pid[S]] = value
+        return fast
+
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        return dict(self.fast)
+
+    def restore_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        self.fast = {k: v.copy() for k, v in arrays.items()}
+
+
 class SymplecticEuler(Integrator):
     """Semi-implicit Euler, one rate evaluation per step."""
 
@@ -66,3 +171,4 @@ class SymplecticEuler(Integrator):
 def hydrosph_register_integrators(registry):
     registry.add_integrator(Leapfrog)
     registry.add_integrator(SymplecticEuler)
+    registry.add_integrator(Multirate)
