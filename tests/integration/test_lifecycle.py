@@ -23,6 +23,10 @@ RINGS = ["configs/rubber_rings.yaml", "--set", "dx=0.002", "--set", "time.dt=2e-
          "--set", "output.probe_every=2e-6", "--unsafe-dx"]
 TANK = ["configs/hydrostatic_tank.yaml", "--set", "dx=0.01", "--set", "time.dt=4e-5",
         "--set", "time.t_end=0.12", "--set", "output.every=0.004", "--unsafe-dx"]
+#: the gate with the solid sub-cycled ('auto' sub-steps: the count follows the state)
+GATE_MR = ["configs/elastic_gate.yaml", "--set", "dx=0.005", "--set", "time.t_end=0.03",
+           "--set", "time.integrator=multirate", "--set", "time.dt=2e-5", "--set",
+           "time.solid_substeps=auto", "--set", "output.every=5e-4", "--unsafe-dx"]
 ADAPTIVE = [a.replace("time.t_end=0.12", "time.t_end=0.4").replace("time.dt=4e-5", "time.dt=null")
             for a in TANK]
 #: fields not compared: the wall-clock bookkeeping of the file
@@ -68,7 +72,8 @@ def references(tmp_path_factory):
     """The uninterrupted runs the resumed ones must equal."""
     root = tmp_path_factory.mktemp("ref")
     refs = {}
-    for name, args in (("rings", RINGS), ("tank", TANK), ("adaptive", ADAPTIVE)):
+    for name, args in (("rings", RINGS), ("tank", TANK), ("adaptive", ADAPTIVE),
+                       ("gate_mr", GATE_MR)):
         refs[name] = root / f"{name}.nc"
         rc, err = finish(hydrosph_cmd(*args, "-o", str(refs[name])))
         assert rc == 0, err
@@ -88,10 +93,11 @@ def check_partial(out: Path) -> int:
 
 
 @pytest.mark.parametrize("case, seed", [("rings", 1), ("rings", 2), ("rings", 3),
-                                        ("tank", 4), ("tank", 5)])
+                                        ("tank", 4), ("tank", 5), ("gate_mr", 6),
+                                        ("gate_mr", 7)])
 def test_kill_9_at_a_random_moment_then_resume_is_bit_identical(case, seed, references,
                                                                   tmp_path):
-    args = RINGS if case == "rings" else TANK
+    args = {"rings": RINGS, "tank": TANK, "gate_mr": GATE_MR}[case]
     out = tmp_path / "run.nc"
     proc = hydrosph_cmd(*args, "-o", str(out))
     wait_for(out.with_name("run.nc.checkpoint"), proc)

@@ -205,3 +205,36 @@ def test_metrics_of_a_reference_against_itself_are_exact():
     assert 0.045 < m["ref_peak"] < 0.05 and 0.24 < m["ref_t_peak"] < 0.27  # SOURCES.md
     shifted = metrics(pfem.t + 0.01, pfem.y, pfem)
     assert shifted["t_peak_error"] == pytest.approx(0.01) and shifted["rms"] > 0
+
+
+def _bottom_ratio(ds, dx: float) -> np.ndarray:
+    """Per frame: median over the lowest water row of p / (rho0 g depth)."""
+    water = (ds.material == "water").values
+    out = []
+    for k in range(ds.sizes["time"]):
+        y = ds.position.values[k, water, 1]
+        p = ds.pressure.values[k, water]
+        low = y < y.min() + 0.5 * dx
+        out.append(np.median(p[low] / (1000.0 * 9.81 * (0.1 - y[low]))))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("hydrostatic, t_end", [(True, 1.0), (False, 0.5)])
+def test_density_diffusion_keeps_the_tank_hydrostatic(hydrostatic, t_end, tmp_path):
+    """delta-SPH with the hydrostatic correction (Fourtakas 2019): the bottom pressure within
+    1 % of rho0 g H from 0.5 s to 1 s, steady; the plain Molteni-Colagrossi form drifts down
+    (0.946 at 0.5 s, 0.924 at 1 s measured)."""
+    cfg = hydrosph.load_config(ROOT / "configs/hydrostatic_tank.yaml", overrides=[
+        "dx=0.01", "time.dt=4e-5", f"time.t_end={t_end}", "output.every=0.05",
+        "terms.density_diffusion.enabled=true",
+        f"terms.density_diffusion.hydrostatic={str(hydrostatic).lower()}"])
+    with hydrosph.run(cfg, out=tmp_path / "tank.nc", progress=False) as ds:
+        ratio = _bottom_ratio(ds, 0.01)
+        times = ds.time.values
+    if hydrostatic:
+        late = times >= 0.5 - 1e-9
+        assert np.all(np.abs(ratio[late] - 1.0) < 0.01), ratio  # 0.991 (-0.9 %) measured
+        assert np.all(np.abs(ratio - 1.0) < 0.015), ratio       # the start-up transient
+        assert np.ptp(ratio[late]) < 0.002, ratio  # no drift
+    else:
+        assert ratio[-1] < 0.96 and ratio[-1] < ratio[2] - 0.01, ratio
