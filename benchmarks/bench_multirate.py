@@ -54,9 +54,9 @@ def measure(config: Path, integrator: str, dt: float, substeps: int, span: float
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, default=ROOT / "configs" / "elastic_gate.yaml")
-    ap.add_argument("--dt", type=float, default=7.5e-6, help="multi-rate step [s] (default "
-                    "7.5e-6: the gate's 2.5e-6 x 3)")
-    ap.add_argument("--substeps", type=int, default=3, help="solid sub-steps (default 3)")
+    ap.add_argument("--dt", type=float, default=5e-6, help="multi-rate step [s] (default "
+                    "5e-6: the gate's shipped step, 2 x its solid step 2.5e-6)")
+    ap.add_argument("--substeps", type=int, default=2, help="solid sub-steps (default 2)")
     ap.add_argument("--span", type=float, default=0.006, help="simulated time per run [s]")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--threads", type=int, default=None)

@@ -48,7 +48,7 @@ def measure(steps: int, dx: float | None, threads: int | None, repeats: int,
     sim = Simulation(cfg)
     sim.evaluate()
     setup = time.perf_counter() - t0
-    dt = cfg.time.dt
+    dt = cfg.step_dt() or sim.stable_dt()
     rates = []
     for _ in range(repeats):
         for k in sim.timings:

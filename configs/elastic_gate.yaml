@@ -19,7 +19,13 @@ materials:
   wall: {type: wall, density: 1000.0, compressibility_modulus: 2.0e+6}
   rubber: {type: elastic_solid, density: 1100.0, bulk_modulus: 2.0e+7, shear_modulus: 4.27e+6}
 time:
-  dt: 2.5e-6
+  # multi-rate (docs/validation.md, "Multi-rate time stepping"): the water steps 5e-6 s, the
+  # gate 2 sub-steps of 2.5e-6 s (the paper's dt). --set time.integrator=leapfrog is the
+  # single-rate run at 2.5e-6 s. 3 sub-steps of a 7.5e-6 s step drift 0.0095 s in the time of
+  # peak: the paper's coupling (Eq 12 across materials) makes the interface as stiff as the gate.
+  dt: 5.0e-6
+  integrator: multirate
+  solid_substeps: 2
   t_end: 0.4
 output:
   every: 0.01

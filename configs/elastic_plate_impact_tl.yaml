@@ -23,7 +23,12 @@ materials:
   wall: {type: wall, density: 1000.0, compressibility_modulus: 2.0e+6}
   plate: {type: elastic_solid, density: 2500.0, bulk_modulus: 0.33e+6, shear_modulus: 0.5e+6}
 time:
-  dt: 5.0e-6
+  # multi-rate (docs/validation.md, "Multi-rate time stepping"): the water steps 1.5e-5 s, the
+  # plate 3 sub-steps of 5e-6 s (the single-rate step of docs/validation.md);
+  # --set time.integrator=leapfrog is that single-rate run.
+  dt: 1.5e-5
+  integrator: multirate
+  solid_substeps: 3
   t_end: 0.7
 output:
   every: 0.01

@@ -27,6 +27,7 @@ import numba
 from pydantic import Field
 
 from hydrosph.pluginmanager import hookimpl
+from hydrosph.plugins.gravity import gravity_of
 from hydrosph.terms import PairTerm, PlanContext, TermParams
 
 
@@ -65,8 +66,7 @@ class DensityDiffusion(PairTerm):
 
     @classmethod
     def constants(cls, params, ctx: PlanContext):
-        g = ctx.terms.get("gravity")
-        gx, gy = (g.gx, g.gy) if g is not None else (0.0, 0.0)
+        gx, gy = gravity_of(ctx)
         return {"delta": params.delta, "h": ctx.h, "hydrostatic": float(params.hydrostatic),
                 "gx": gx, "gy": gy}
 

@@ -28,6 +28,13 @@ def _particle(i, f, c):
     return (c.gx, c.gy)
 
 
+def gravity_of(ctx) -> tuple[float, float]:
+    """(gx, gy) of the enabled ``gravity`` term, (0, 0) without it: for terms that follow it
+    (``reads_params = ("gravity",)``)."""
+    g = ctx.terms.get("gravity")
+    return (g.gx, g.gy) if g is not None else (0.0, 0.0)
+
+
 class Gravity(ParticleTerm):
     """Uniform gravitational acceleration (external force f_i of Eq 2)."""
 

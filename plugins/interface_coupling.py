@@ -37,6 +37,8 @@ from pydantic import Field
 
 from hydrosph.fields import FLUID, FieldSpec
 from hydrosph.pluginmanager import hookimpl
+from hydrosph.plugins.gravity import gravity_of
+from hydrosph.plugins.walls import extrapolation_finish
 from hydrosph.terms import PairTerm, PlanContext, TermParams
 
 
@@ -54,17 +56,6 @@ def _pressure_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     if c.bounded != 0.0 and pj < c.pmin:
         pj = c.pmin
     return (w, w * (pj + f.rho[j] * (c.gx * xij + c.gy * yij)))
-
-
-@numba.njit(inline="always")
-def _pressure_finish(i, sums, f, c):
-    wsum = sums[0]
-    if wsum <= 0.0:
-        return (0.0, 0.0)
-    p = sums[1] / wsum
-    if c.no_tension != 0.0 and p < 0.0:
-        p = 0.0
-    return (wsum, p)
 
 
 class InterfacePressure(PairTerm):
@@ -85,12 +76,11 @@ class InterfacePressure(PairTerm):
                         "(extrapolated from the fluid)"))
     Params = InterfaceCouplingParams
     pair = staticmethod(_pressure_pair)
-    finish = staticmethod(_pressure_finish)
+    finish = staticmethod(extrapolation_finish)
 
     @classmethod
     def constants(cls, params, ctx: PlanContext):
-        g = ctx.terms.get("gravity")
-        gx, gy = (g.gx, g.gy) if g is not None else (0.0, 0.0)
+        gx, gy = gravity_of(ctx)
         eos = ctx.terms.get("eos")
         pmin = getattr(eos, "fluid_min_pressure", None) if eos is not None else None
         return {"no_tension": float(params.no_tension), "gx": gx, "gy": gy,

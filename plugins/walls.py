@@ -22,6 +22,7 @@ from pydantic import Field
 
 from hydrosph.fields import FieldSpec
 from hydrosph.pluginmanager import hookimpl
+from hydrosph.plugins.gravity import gravity_of
 from hydrosph.terms import PairTerm, PlanContext, TermParams
 
 
@@ -36,7 +37,9 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
 
 
 @numba.njit(inline="always")
-def _finish(i, sums, f, c):
+def extrapolation_finish(i, sums, f, c):
+    """(kernel sum, pressure): the Adami extrapolation's sums divided, clipped at 0 with
+    ``c.no_tension`` (also the solid's pressure of ``interface_coupling``)."""
     wsum = sums[0]
     if wsum <= 0.0:
         return (0.0, 0.0)
@@ -63,12 +66,11 @@ class WallPressure(PairTerm):
                         "kernel sum of the fluid neighbours of a wall particle"),)
     Params = WallPressureParams
     pair = staticmethod(_pair)
-    finish = staticmethod(_finish)
+    finish = staticmethod(extrapolation_finish)
 
     @classmethod
     def constants(cls, params, ctx: PlanContext):
-        g = ctx.terms.get("gravity")
-        gx, gy = (g.gx, g.gy) if g is not None else (0.0, 0.0)
+        gx, gy = gravity_of(ctx)
         return {"no_tension": float(params.no_tension), "gx": gx, "gy": gy}
 
 

@@ -6,17 +6,35 @@ import pytest
 import hydrosph
 
 RINGS = "configs/rubber_rings.yaml"
+RINGS_TL = "configs/rubber_rings_tl.yaml"   # the total-Lagrangian solid (issue 14)
+
+
+def _coarse(config: str, tmp_path_factory):
+    out = tmp_path_factory.mktemp("rings") / "rings.nc"
+    cfg = hydrosph.load_config(config, overrides=[
+        "dx=0.001", "time.dt=2e-7", "time.t_end=1.6e-3", "output.every=1e-4",
+        "output.probe_every=1e-5"])
+    return hydrosph.run(cfg, out=out, progress=False)
 
 
 @pytest.fixture(scope="module")
 def coarse(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rings") / "rings.nc"
-    cfg = hydrosph.load_config(RINGS, overrides=[
-        "dx=0.001", "time.dt=2e-7", "time.t_end=1.6e-3", "output.every=1e-4",
-        "output.probe_every=1e-5"])
-    ds = hydrosph.run(cfg, out=out, progress=False)
+    ds = _coarse(RINGS, tmp_path_factory)
     yield ds
     ds.close()
+
+
+@pytest.fixture(scope="module")
+def coarse_tl(tmp_path_factory):
+    ds = _coarse(RINGS_TL, tmp_path_factory)
+    yield ds
+    ds.close()
+
+
+@pytest.fixture(params=["coarse", "coarse_tl"], ids=["updated_lagrangian", "total_lagrangian"])
+def either(request):
+    """The coarse run of each solid: the paper's (Eq 5-7) and the total-Lagrangian one."""
+    return request.getfixturevalue(request.param)
 
 
 def test_output_contract(coarse):
@@ -47,8 +65,8 @@ def test_output_contract(coarse):
     assert np.isclose(ds.time.values[-1], 1.6e-3) and ds.sizes["time"] == 17
 
 
-def test_probes_are_antisymmetric(coarse):
-    d = coarse.probe_displacement
+def test_probes_are_antisymmetric(either):
+    d = either.probe_displacement
     a, b = d.sel(probe="A").values, d.sel(probe="B").values
     scale = np.abs(a[:, 0]).max()
     assert scale > 3e-3  # the contact side is pushed in by millimetres
@@ -56,8 +74,8 @@ def test_probes_are_antisymmetric(coarse):
     assert np.abs(a[:, 1] + b[:, 1]).max() < 0.02 * scale
 
 
-def test_impact_deformation_and_rebound(coarse):
-    ds = coarse
+def test_impact_deformation_and_rebound(either):
+    ds = either
     left = ds.body.values == "ring_left"
     x = ds.position.values
     width = np.ptp(x[:, left, 0], axis=1)
@@ -71,11 +89,11 @@ def test_impact_deformation_and_rebound(coarse):
     assert v[-1, left, 0].mean() < -1.0 and v[-1, ~left, 0].mean() > 1.0  # moving apart
 
 
-def test_total_momentum_stays_zero(coarse):
-    m = coarse.mass.values
-    v = coarse.velocity.values
+def test_total_momentum_stays_zero(either):
+    m = either.mass.values
+    v = either.velocity.values
     P = (m[None, :, None] * v).sum(axis=1)
-    ring_p = m[coarse.body.values == "ring_left"].sum() * 50.0
+    ring_p = m[either.body.values == "ring_left"].sum() * 50.0
     assert np.abs(P).max() < 1e-6 * ring_p
 
 
