@@ -30,6 +30,10 @@ so a_s is left out: rho |a_s| h is 1-5 % of the interface pressure at the impact
 ~50 m/s^2, h = 1.3 mm), less elsewhere. Replace the fluid-solid pairs of ``momentum``
 with it (``momentum.between`` without ``[fluid, solid]``); continuity (Eq 11/31), artificial
 viscosity and the repulsion of Eq 27-30 are unchanged.
+
+Use it with the total-Lagrangian solid (``total_lagrangian``). With the updated-Lagrangian solid
+of Eq 5-7 the solid-fluid pairs of Eq 12 also complete the solid's own stress divergence at its
+wetted surface; without them the gate of paper 3.2 fractures at 0.04 s (docs/validation.md).
 """
 
 import numba
