@@ -23,7 +23,7 @@ from hydrosph.validation import compare, interface, metrics
 ROOT = Path(__file__).resolve().parents[1]
 # the rings meet at t = 1e-4 s: pair_strain then depends on dx (a real convergence series)
 RINGS = ["time.dt=5e-7", "time.t_end=2e-4", "output.every=2e-5", "output.probe_every=5e-6"]
-PLATE = ["dx=0.008", "time.t_end=0.002", "output.every=0.001"]
+PLATE = ["dx=0.008", "time.t_end=0.002", "output.every=0.001", "time.dt=1.25e-5"]  # divides the sampling
 DXS = (0.003, 0.0025, 0.002)
 
 pytestmark = pytest.mark.slow
