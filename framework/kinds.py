@@ -114,6 +114,14 @@ class Integrator:
         raise NotImplementedError
 
 
+def sub_cycled(subcycles_solids: bool, phases) -> bool:
+    """Whether a run sub-cycles its solids: its integrator does (``subcycles_solids``) and it
+    has solid bodies next to other bodies (with no solid, or only solids, every particle steps
+    alike). The preflight and the simulation both decide with this."""
+    phases = set(phases)
+    return bool(subcycles_solids) and "solid" in phases and phases != {"solid"}
+
+
 def _fail(kind: str, cls, plugin: str, what: str) -> PluginError:
     name = getattr(cls, "type", None) or getattr(cls, "__name__", repr(cls))
     return PluginError(f"{kind} '{name}' from plugin '{plugin}' {what} (see hydrosph.kinds."

@@ -33,7 +33,7 @@ import numpy as np
 
 from .errors import ConfigError, HydrosphError, InputError, PluginError, ResourceError
 from .fields import DEFAULT_OUTPUT, PHASES, WALL
-from .kinds import material_speeds
+from .kinds import material_speeds, sub_cycled
 from .particles import Body, BodyEstimate, CaseEstimate
 
 #: a deformable body needs at least this many particles across (else ``unsafe_dx``)
@@ -146,7 +146,7 @@ def preflight(config, registry, bodies: list[Body] | None = None, out=None, *,
     check_resolution(dx, case.bodies, phases, unsafe_dx)
     per = bytes_per_particle(config, registry)
     check_memory(dx, case.n, per, budget, budget_source)
-    split = config.subcycles_solids and "solid" in phases and set(phases) != {"solid"}
+    split = sub_cycled(config.subcycles_solids, phases)
     c, cname = signal_speed(config, registry, case.bodies, "other" if split else None)
     dt, limit, steps = check_time(config, h, c, cname, case.speed_max, unsafe_dt)
     if split:

@@ -132,14 +132,19 @@ class Simulation:
         self.timings["neighbours"] += _time.perf_counter() - t0
         for cp in self.passes:
             self._run(cp)
-        if self.fixed_rows is not None:
-            for name in self.accumulators:
-                if self.registry.fields[name].rate_of == "v" or name == "v_extra":
-                    A[name][self.fixed_rows] = 0.0
+        self.zero_clamped(self.fixed_rows)
         if self.wall_rows is not None:  # rigid walls: no rate at all (rho = rho0, tau = 0)
             for name in self.accumulators:
                 A[name][self.wall_rows] = 0.0
         self.rates_current = True
+
+    def zero_clamped(self, rows) -> None:
+        """Clamped particles (``rows``; None = none) get no acceleration and no drift."""
+        if rows is not None:
+            A = self.store.arrays
+            for name in self.accumulators:
+                if self.registry.fields[name].rate_of == "v" or name == "v_extra":
+                    A[name][rows] = 0.0
 
     def evaluate_solids(self) -> None:
         """The solids' own rates only (the multi-rate sub-step; :mod:`hydrosph.subcycle`)."""

@@ -15,6 +15,7 @@ import time as _time
 import numpy as np
 
 from .fields import SOLID
+from .kinds import sub_cycled
 from .passes import compile_subset, restrict
 
 
@@ -40,11 +41,9 @@ class SolidSubstep:
 
     @staticmethod
     def wanted(sim) -> bool:
-        """A sub-step plan is built for a sub-cycling integrator when the run has solid bodies
-        and other bodies (otherwise every particle steps alike)."""
-        phases = set(sim.selection.phase_names)
-        return bool(getattr(sim.integrator, "subcycles_solids", False)) and \
-            "solid" in phases and phases != {"solid"}
+        """Whether the simulation needs a sub-step plan (:func:`hydrosph.kinds.sub_cycled`)."""
+        return sub_cycled(getattr(sim.integrator, "subcycles_solids", False),
+                          sim.selection.phase_names)
 
     def refresh(self, A) -> None:
         """The solid rows (and clamped solid rows) of the current row order."""
@@ -69,8 +68,5 @@ class SolidSubstep:
             t0 = _time.perf_counter()
         for cp in self.passes:
             cp(sim.store.f, sim.nl, sim.h, sim.r2max)
-        if self.fixed is not None:
-            for name in sim.accumulators:
-                if sim.registry.fields[name].rate_of == "v" or name == "v_extra":
-                    A[name][self.fixed] = 0.0
+        sim.zero_clamped(self.fixed)
         sim.timings["solid substeps"] += _time.perf_counter() - t0

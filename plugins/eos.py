@@ -20,7 +20,9 @@ class EOSParams(TermParams):
 
 
 @numba.njit(inline="always")
-def _particle(i, f, c):
+def eos_pressure(i, f, c):
+    """(p_i,) by Eq 8 with the bound of ``c.bounded`` / ``c.pmin`` on fluids (also used by
+    ``interface_coupling``, which needs the fluid's pressure where ``p`` is overridden)."""
     c0 = f.c0[i]
     p = c0 * c0 * (f.rho[i] - f.rho0[i])  # (Eq 8)
     if c.bounded != 0.0 and f.phase[i] == FLUID and p < c.pmin:
@@ -37,7 +39,7 @@ class LinearEOS(ParticleTerm):
     reads = ("rho", "rho0", "c0", "phase")
     writes = ("p",)
     Params = EOSParams
-    particle = staticmethod(_particle)
+    particle = staticmethod(eos_pressure)
 
     @classmethod
     def constants(cls, params, ctx):

@@ -41,6 +41,7 @@ from pydantic import Field
 
 from hydrosph.fields import FLUID, FieldSpec
 from hydrosph.pluginmanager import hookimpl
+from hydrosph.plugins.eos import LinearEOS, eos_pressure
 from hydrosph.plugins.gravity import gravity_of
 from hydrosph.plugins.walls import extrapolation_finish
 from hydrosph.terms import PairTerm, PlanContext, TermParams
@@ -55,10 +56,7 @@ class InterfaceCouplingParams(TermParams):
 def _pressure_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     # i: solid particle, j: fluid neighbour; xij = x_s - x_f. p_j from Eq 8 as `eos` has it
     # (this stage's `wall_pressure` overrides p on walls, so p itself is not read here)
-    c0 = f.c0[j]
-    pj = c0 * c0 * (f.rho[j] - f.rho0[j])
-    if c.bounded != 0.0 and pj < c.pmin:
-        pj = c.pmin
+    pj = eos_pressure(j, f, c)[0]
     return (w, w * (pj + f.rho[j] * (c.gx * xij + c.gy * yij)))
 
 
@@ -69,7 +67,7 @@ class InterfacePressure(PairTerm):
     stage = "boundary"
     equations = "Adami 2012 Eq 27"
     gradient = "plain"
-    reads = ("rho", "rho0", "c0")
+    reads = ("rho", "rho0", "c0", "phase")
     writes = ("fs_weight", "p_fs")
     default_on = ("solid",)
     default_between = (("solid", "fluid"),)
@@ -86,9 +84,9 @@ class InterfacePressure(PairTerm):
     def constants(cls, params, ctx: PlanContext):
         gx, gy = gravity_of(ctx)
         eos = ctx.terms.get("eos")
-        pmin = getattr(eos, "fluid_min_pressure", None) if eos is not None else None
-        return {"no_tension": float(params.no_tension), "gx": gx, "gy": gy,
-                "bounded": float(pmin is not None), "pmin": pmin if pmin is not None else 0.0}
+        bound = LinearEOS.constants(eos, ctx) if eos is not None else {"bounded": 0.0,
+                                                                        "pmin": 0.0}
+        return {"no_tension": float(params.no_tension), "gx": gx, "gy": gy, **bound}
 
 
 @numba.njit(inline="always")
