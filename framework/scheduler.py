@@ -165,11 +165,16 @@ def _check_owners(active: list[ActiveTerm]) -> dict[str, ActiveTerm]:
         for fname in t.cls.writes:
             if fname in owner:
                 raise PlanError(
-                    f"field '{fname}' is written by two terms: '{owner[fname].name}' and "
-                    f"'{t.name}'; a derived field has one owner - disable one of them, or make "
-                    f"the field an accumulator")
+                    f"field '{fname}' is written by two terms: {_enabled_by(owner[fname])} and "
+                    f"{_enabled_by(t)}; a derived field has one owner - disable one of them, or "
+                    f"make the field an accumulator")
             owner[fname] = t
     return owner
+
+
+def _enabled_by(t: ActiveTerm) -> str:
+    """'name', or 'name' (with terms.key) for a companion that another term's key enabled."""
+    return f"'{t.name}'" if t.config_key == t.name else f"'{t.name}' (with terms.{t.config_key})"
 
 
 def _check_overrides(active: list[ActiveTerm], owner: dict[str, ActiveTerm]) -> None:

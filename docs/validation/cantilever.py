@@ -6,6 +6,8 @@ as a cantilever and as a free-free beam, against beam theory and the finite-elem
     python docs/validation/cantilever.py --free [--dx 0.002 0.001]
     python docs/validation/cantilever.py --solid tl [--free] [--hourglass 0 30] --kgc 0
     python docs/validation/cantilever.py --structure gate --free --solid tl --dx 0.001 0.0005
+    python docs/validation/cantilever.py --structure gate --vibrate --dx 0.001 0.0005 0.00025
+    python docs/validation/cantilever.py --structure gate --vibrate --dx 0.0005 --without artificial_stress
 
 ``--structure``: ``plate`` (0.012 m x 0.08 m, rho0 = 2500, K = 0.33e6 Pa, G = 0.5e6 Pa, i.e.
 E = 1e6, nu = 0; default) or ``gate`` (0.005 m x 0.079 m, rho0 = 1100, K = 2e7 Pa,
@@ -21,6 +23,15 @@ of the tip motion (least-squares sine fit) against 2 pi / (beta^2 sqrt(EI / (rho
 stiffness ratio (T_theory/T)^2 without any clamp effect. Euler-Bernoulli neglects shear and
 rotary inertia: the continuum values (plane-strain finite elements, plate_fem.py) are 0.874 for
 the plate (L/t = 6.7) and 0.969 for the gate (L/t = 15.8), the targets of a converged SPH solid.
+
+``--vibrate``: clamped at its base (``--clamp-rows`` fixed rows below y = 0, default 3), no load,
+started in its first clamped-free bending mode (Euler-Bernoulli shape, beta L = 1.8751, tip speed
+0.02 m/s: a tip amplitude of about 1/15 of the thickness for the gate) and run for
+``--periods`` periods (default 3); the period of the tip motion (least-squares sine fit) and its
+amplitude against Euler-Bernoulli's (the continuum: 1.001 x for the gate's period, 1.014 x for
+the plate's, plate_fem.py). ``--without TERM`` drops solid terms (artificial_stress,
+artificial_viscosity, ...) for the ablation of docs/validation.md; ``--control ALPHA`` adds the
+term hourglass_control to the paper's solid.
 
 Default: clamped at its base (3 fixed rows below y = 0) and loaded from t = 0 by a uniform
 lateral body force gx = 10 m s-2 (the solid terms of the configs, no fluid). Euler-Bernoulli:
@@ -55,15 +66,26 @@ PERIODS = 6.0        # free-free run length in periods of the Euler-Bernoulli fi
 HOURGLASS = TotalLagrangianParams().hourglass     # the term's default alpha
 
 
-def solid_terms(solid: str, min_det: float | None, hourglass: float = HOURGLASS) -> dict:
+def solid_terms(solid: str, min_det: float | None, hourglass: float = HOURGLASS,
+                without: tuple[str, ...] = (), control: float | None = None) -> dict:
     """The solid terms of configs/elastic_plate_impact.yaml (``ul``: the paper's updated-
-    Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian)."""
+    Lagrangian solid) or of configs/elastic_plate_impact_tl.yaml (``tl``: total-Lagrangian),
+    less the terms named in ``without``; ``control``: the paper's solid with the term
+    hourglass_control at this alpha."""
     common = {"eos": {}, "continuity": {}, "artificial_viscosity": {"alpha": 1.0, "beta": 1.0}}
     if solid == "tl":
-        return dict(common, total_lagrangian={"hourglass": hourglass})
-    return dict(common, kgc={} if min_det is None else {"min_determinant": min_det},
-                momentum={}, velocity_gradient={}, jaumann={},
-                artificial_stress={"e": 0.3, "q": 4.0})
+        terms = dict(common, total_lagrangian={"hourglass": hourglass})
+    else:
+        terms = dict(common, kgc={} if min_det is None else {"min_determinant": min_det},
+                     momentum={}, velocity_gradient={}, jaumann={},
+                     artificial_stress={"e": 0.3, "q": 4.0})
+        if control is not None:
+            terms["hourglass_control"] = {"hourglass": control}
+    unknown = sorted(set(without) - set(terms))
+    if unknown:
+        raise SystemExit(f"--without {' '.join(unknown)}: not a term of the {solid} solid "
+                         f"(its terms: {', '.join(sorted(terms))})")
+    return {k: v for k, v in terms.items() if k not in without}
 
 
 def _config(s: Structure, dx: float, t_end: float, probe_every: float, terms: dict,
@@ -108,6 +130,42 @@ def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
     return period, 1.0 / fitted_frequency(t, d, 1.0 / period)
 
 
+def clamped_mode(s: Structure, y: np.ndarray) -> np.ndarray:
+    """Euler-Bernoulli's first clamped-free mode shape at heights y (0 at the clamp, 1 at the
+    tip; 0 below the clamp)."""
+    beta, sigma = 1.8751 / s.length, 0.7341
+    b = beta * np.clip(y, 0.0, None)
+    shape = np.cosh(b) - np.cos(b) - sigma * (np.sinh(b) - np.sin(b))
+    return shape / (np.cosh(1.8751) - np.cos(1.8751) - sigma * (np.sinh(1.8751) - np.sin(1.8751)))
+
+
+TIP_SPEED = 0.02     # initial tip speed of --vibrate [m s-1]
+
+
+def vibration(s: Structure, dx: float, min_det: float, threads: int | None, solid: str = "ul",
+              hourglass: float = HOURGLASS, without: tuple[str, ...] = (),
+              periods: float = 3.0, clamp_rows: int = 3,
+              control: float | None = None) -> dict[str, float]:
+    """Clamped (``clamp_rows`` fixed rows below y = 0), started in the first clamped-free mode:
+    the fitted period and amplitude of the tip, and Euler-Bernoulli's."""
+    x = block(-s.thickness / 2, s.thickness / 2, -clamp_rows * dx, s.length, dx)
+    v = np.zeros_like(x)
+    v[:, 0] = TIP_SPEED * clamped_mode(s, x[:, 1])
+    period = s.euler_bernoulli(GX)["clamped_period"]
+    cfg = _config(s, dx, periods * period, period / 250,
+                  solid_terms(solid, min_det, hourglass, without, control), threads)
+    ds = hydrosph.run(cfg, bodies=[hydrosph.Body(s.name, s.name, x, v, fixed=x[:, 1] < 0)],
+                      progress=False)
+    d = ds.probe_displacement.sel(probe="tip", space="x").values
+    t = ds.probe_time.values
+    f = fitted_frequency(t, d, 1.0 / period)
+    basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
+    amplitude = float(np.hypot(*np.linalg.lstsq(basis, d, rcond=None)[0]))
+    return {"period": 1.0 / f, "theory": period, "amplitude": amplitude,
+            "theory_amplitude": TIP_SPEED * period / (2 * np.pi),
+            "particles": int(ds.sizes["particle"]), "wall": float(ds.attrs["wall_time_s"])}
+
+
 def fitted_frequency(t: np.ndarray, d: np.ndarray, guess: float) -> float:
     """The frequency of the sine a sin(2 pi f t) + b cos(2 pi f t) closest to d in least
     squares, scanned over [0.5, 1.5] x guess (robust to the higher modes that make zero
@@ -137,6 +195,14 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--free", action="store_true", help="free-free vibration instead")
+    ap.add_argument("--vibrate", action="store_true",
+                    help="clamped free vibration in the first mode instead")
+    ap.add_argument("--periods", type=float, default=3.0, help="--vibrate: periods to run")
+    ap.add_argument("--clamp-rows", type=int, default=3, help="--vibrate: fixed rows")
+    ap.add_argument("--without", nargs="+", default=[], metavar="TERM",
+                    help="--vibrate: run without these solid terms (ablation)")
+    ap.add_argument("--control", type=float, default=None, metavar="ALPHA",
+                    help="--vibrate: the paper's solid with hourglass_control at this alpha")
     ap.add_argument("--solid", choices=("ul", "tl"), default="ul",
                     help="ul: the paper's updated-Lagrangian solid (Eq 5-7, 12); tl: the "
                     "total-Lagrangian solid (term total_lagrangian; --kgc is then ignored)")
@@ -150,23 +216,55 @@ def main() -> None:
         cases = [(md, hg) for md in a.kgc[:1] for hg in a.hourglass]
     else:
         cases = [(md, 0.0) for md in a.kgc]
-    if a.free:
-        print("| structure | dx [mm] | particles across | KGC min_det | hourglass | period [s] | "
-              "theory [s] | stiffness ratio |")
-        print("|---|---|---|---|---|---|---|---|")
-        for dx in dxs:
-            for md, hg in cases:
-                theory, period = free_free(s, dx, md, a.threads, a.solid, hg)
-                print(f"| {s.name} | {1e3 * dx:g} | {round(s.thickness / dx)} | {md:g} | {hg:g} | "
-                      f"{period:.5f} | {theory:.5f} | {(theory / period) ** 2:.3f} |", flush=True)
-        return
-    eb = s.euler_bernoulli(GX)
+    if a.vibrate:
+        _table(["solid", "structure", "dx [mm]", "particles across", "KGC min_det", "hourglass",
+                "without", "clamp rows", "period [s] (x theory)",
+                "tip amplitude [mm] (x theory)", "wall [s]"], _vibrate_rows(a, s, dxs, cases))
+    elif a.free:
+        _table(["structure", "dx [mm]", "particles across", "KGC min_det", "hourglass",
+                "period [s]", "theory [s]", "stiffness ratio"], _free_rows(a, s, dxs, cases))
+    else:
+        eb = s.euler_bernoulli(GX)
+        print(f"beam theory: static tip deflection {1e3 * eb['static']:.2f} mm, first period "
+              f"{eb['clamped_period']:.3f} s, undamped first peak {2e3 * eb['static']:.2f} mm at "
+              f"{eb['clamped_period'] / 2:.3f} s")
+        _table(["structure", "dx [mm]", "particles across", "KGC min_det", "hourglass",
+                "first peak [mm] (x theory)", "at [s]",
+                "mean over [0.4 s, t_end] [mm] (x static)", "wall [s]"],
+               _loaded_rows(a, s, dxs, cases, eb))
+
+
+def _table(header: list[str], rows) -> None:
+    """A markdown table, each row printed as soon as its run is done."""
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for row in rows:
+        print("| " + " | ".join(row) + " |", flush=True)
+
+
+def _vibrate_rows(a, s: Structure, dxs, cases):
+    for dx in dxs:
+        for md, hg in cases:
+            r = vibration(s, dx, md, a.threads, a.solid, hg, tuple(a.without), a.periods,
+                          a.clamp_rows, a.control)
+            solid = a.solid if a.control is None else f"ul + hourglass_control {a.control:g}"
+            yield [solid, s.name, f"{1e3 * dx:g}", f"{round(s.thickness / dx)}", f"{md:g}",
+                   f"{hg:g}", " ".join(a.without) or "-", f"{a.clamp_rows}",
+                   f"{r['period']:.5f} ({r['period'] / r['theory']:.3f})",
+                   f"{1e3 * r['amplitude']:.4f} ({r['amplitude'] / r['theory_amplitude']:.3f})",
+                   f"{r['wall']:.0f}"]
+
+
+def _free_rows(a, s: Structure, dxs, cases):
+    for dx in dxs:
+        for md, hg in cases:
+            theory, period = free_free(s, dx, md, a.threads, a.solid, hg)
+            yield [s.name, f"{1e3 * dx:g}", f"{round(s.thickness / dx)}", f"{md:g}", f"{hg:g}",
+                   f"{period:.5f}", f"{theory:.5f}", f"{(theory / period) ** 2:.3f}"]
+
+
+def _loaded_rows(a, s: Structure, dxs, cases, eb):
     static, period = eb["static"], eb["clamped_period"]
-    print(f"beam theory: static tip deflection {1e3 * static:.2f} mm, first period {period:.3f} s, "
-          f"undamped first peak {2e3 * static:.2f} mm at {period / 2:.3f} s")
-    print("| structure | dx [mm] | particles across | KGC min_det | hourglass | first peak [mm] "
-          "(x theory) | at [s] | mean over [0.4 s, t_end] [mm] (x static) | wall [s] |")
-    print("|---|---|---|---|---|---|---|---|---|")
     for dx in dxs:
         for md, hg in cases:
             t, d, n, wall = run(s, dx, a.t_end, md, a.threads, a.solid, hg)
@@ -174,10 +272,9 @@ def main() -> None:
             k = int(np.argmax(np.where(first, d, -np.inf)))
             late = t >= 0.4
             mean = f"{1e3 * d[late].mean():.2f} ({d[late].mean() / static:.2f})" if late.any() else "-"
-            print(f"| {s.name} | {1e3 * dx:g} | {round(s.thickness / dx)} | {md:g} | {hg:g} | "
-                  f"{1e3 * d[k]:.2f} ({d[k] / (2 * static):.2f}) | {t[k]:.3f} | {mean} | "
-                  f"{wall:.0f} |", flush=True)
-
+            yield [s.name, f"{1e3 * dx:g}", f"{round(s.thickness / dx)}", f"{md:g}", f"{hg:g}",
+                   f"{1e3 * d[k]:.2f} ({d[k] / (2 * static):.2f})", f"{t[k]:.3f}", mean,
+                   f"{wall:.0f}"]
 
 if __name__ == "__main__":
     main()
