@@ -208,12 +208,14 @@ def cmd_study(args) -> int:
         return _dry_run(study, reg)
     import signal
 
-    from .studyrun import run_study
+    from .studyrun import STOP, run_study
 
-    def stop(signum, frame):  # SIGTERM / SIGHUP stop a study like Ctrl-C
+    def stop(signum, frame):  # Ctrl-C, SIGTERM and SIGHUP stop a study alike
+        STOP.set()            # seen by the study's watch loop even if dask swallows the raise
         raise KeyboardInterrupt
 
-    for sig in (signal.SIGTERM, signal.SIGHUP):
+    STOP.clear()
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, stop)
     try:
         ds, records = run_study(study, Path(args.output), workers=args.workers,

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,9 @@ from .study import Study
 #: how often the progress display looks at the running variants' outputs [s]
 POLL_S = 2.0
 QUIET_S = 60.0  # an unchanged progress line is repeated this often [s]
+#: set by the CLI's signal handler (Ctrl-C, SIGTERM, SIGHUP) as well as raising KeyboardInterrupt:
+#: an interrupt raised inside dask's own code can be swallowed there, the flag is not
+STOP = threading.Event()
 
 
 @dataclass
@@ -219,6 +223,8 @@ def watch(client, futures: dict, study: Study, out_dir: Path, progress: bool) ->
     pending = set(futures)
     try:
         while pending:
+            if STOP.is_set():
+                raise KeyboardInterrupt
             for name in [n for n in pending if futures[n].done()]:
                 results[name] = _result_of(name, futures[name])
                 pending.discard(name)
