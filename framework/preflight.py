@@ -358,7 +358,7 @@ def check_resolution(dx: float, bodies, phases, unsafe_dx: bool) -> None:
                         or b.across >= MIN_ACROSS * tol):
             continue
         across = 0.0 if b.across is None else float(b.across)
-        fine = f"dx <= {dx * across / MIN_ACROSS:.3g} m" if across > 0 else "a finer dx"
+        fine = f"dx <= {_down3(dx * across / MIN_ACROSS):.3g} m" if across > 0 else "a finer dx"
         if b.n == 0 or across < tol:
             raise ConfigError(
                 f"dx = {dx:g} m is coarser than body '{b.name}' ({across:.3g} particles across, "
@@ -370,6 +370,13 @@ def check_resolution(dx: float, bodies, phases, unsafe_dx: bool) -> None:
                 f"least {MIN_ACROSS} are needed to resolve its deformation and stress: use "
                 f"{fine}, or pass --unsafe-dx (hydrosph.run(..., unsafe_dx=True)) to run it "
                 f"anyway")
+
+
+def _down3(value: float) -> float:
+    """``value`` rounded down to 3 significant digits: a suggested limit printed with 3 digits
+    must itself pass the check (0.0016667 -> 0.00166, not 0.00167)."""
+    step = 10.0 ** (math.floor(math.log10(value)) - 2)
+    return math.floor(value / step * (1 + 1e-12)) * step
 
 
 def check_plan(config, registry, bodies, phases):

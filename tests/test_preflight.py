@@ -3,6 +3,7 @@ real geometry, the memory and output-size estimates, `validate` without building
 the unsafe flags, and cases without an estimate."""
 
 import math
+import re
 import time
 from pathlib import Path
 from typing import Literal
@@ -241,3 +242,12 @@ def test_an_estimate_that_is_not_callable_is_refused_at_registration():
     case.estimate = 5
     with pytest.raises(PluginError, match="needs a callable `estimate`"):
         _registry(case)
+
+
+def test_the_suggested_dx_itself_passes(reg, capsys):
+    """The limit in the too-few-particles message is rounded down, so the value it prints works
+    (it once printed 0.00167 for the 5 mm gate, which is 2.99 particles across)."""
+    assert main(["validate", GATE, "--set", "dx=0.00167"]) == 2
+    suggested = re.search(r"use dx <= ([0-9.e-]+) m", capsys.readouterr().err).group(1)
+    assert suggested == "0.00166"
+    assert main(["validate", GATE, "--set", f"dx={suggested}"]) == 0
