@@ -83,7 +83,7 @@ def solid_terms(solid: str, min_det: float | None, hourglass: float = HOURGLASS,
             terms["hourglass_control"] = {"hourglass": control}
     unknown = sorted(set(without) - set(terms))
     if unknown:
-        raise SystemExit(f"--without {' '.join(unknown)}: not a term of the {solid} solid "
+        raise ValueError(f"--without {' '.join(unknown)}: not a term of the {solid} solid "
                          f"(its terms: {', '.join(sorted(terms))})")
     return {k: v for k, v in terms.items() if k not in without}
 
@@ -133,10 +133,9 @@ def free_free(s: Structure, dx: float, min_det: float, threads: int | None,
 def clamped_mode(s: Structure, y: np.ndarray) -> np.ndarray:
     """Euler-Bernoulli's first clamped-free mode shape at heights y (0 at the clamp, 1 at the
     tip; 0 below the clamp)."""
-    beta, sigma = 1.8751 / s.length, 0.7341
-    b = beta * np.clip(y, 0.0, None)
-    shape = np.cosh(b) - np.cos(b) - sigma * (np.sinh(b) - np.sin(b))
-    return shape / (np.cosh(1.8751) - np.cos(1.8751) - sigma * (np.sinh(1.8751) - np.sin(1.8751)))
+    beta_l, sigma = 1.8751, 0.7341
+    shape = lambda b: np.cosh(b) - np.cos(b) - sigma * (np.sinh(b) - np.sin(b))
+    return shape(beta_l * np.clip(y, 0.0, None) / s.length) / shape(beta_l)
 
 
 TIP_SPEED = 0.02     # initial tip speed of --vibrate [m s-1]
@@ -159,11 +158,17 @@ def vibration(s: Structure, dx: float, min_det: float, threads: int | None, soli
     d = ds.probe_displacement.sel(probe="tip", space="x").values
     t = ds.probe_time.values
     f = fitted_frequency(t, d, 1.0 / period)
-    basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
-    amplitude = float(np.hypot(*np.linalg.lstsq(basis, d, rcond=None)[0]))
+    amplitude = _sine_fit(t, d, f)[0]
     return {"period": 1.0 / f, "theory": period, "amplitude": amplitude,
             "theory_amplitude": TIP_SPEED * period / (2 * np.pi),
             "particles": int(ds.sizes["particle"]), "wall": float(ds.attrs["wall_time_s"])}
+
+
+def _sine_fit(t: np.ndarray, d: np.ndarray, f: float) -> tuple[float, float]:
+    """The least-squares a sin(2 pi f t) + b cos(2 pi f t) through d: (amplitude, residual)."""
+    basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
+    coef = np.linalg.lstsq(basis, d, rcond=None)[0]
+    return float(np.hypot(*coef)), float(((basis @ coef - d) ** 2).sum())
 
 
 def fitted_frequency(t: np.ndarray, d: np.ndarray, guess: float) -> float:
@@ -171,11 +176,7 @@ def fitted_frequency(t: np.ndarray, d: np.ndarray, guess: float) -> float:
     squares, scanned over [0.5, 1.5] x guess (robust to the higher modes that make zero
     crossings jitter: over 2 periods they moved the stiffness ratio by up to 0.1)."""
     freqs = np.linspace(0.5 * guess, 1.5 * guess, 2001)
-    residual = []
-    for f in freqs:
-        basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
-        coef = np.linalg.lstsq(basis, d, rcond=None)[0]
-        residual.append(float(((basis @ coef - d) ** 2).sum()))
+    residual = [_sine_fit(t, d, f)[1] for f in freqs]
     k = int(np.argmin(residual))
     if 0 < k < len(freqs) - 1:                           # parabola through the best three
         r0, r1, r2 = residual[k - 1:k + 2]
@@ -210,6 +211,10 @@ def main() -> None:
                     help="hourglass control coefficients of the total-Lagrangian solid to "
                     "compare (total_lagrangian.hourglass; --solid tl only)")
     a = ap.parse_args()
+    try:
+        solid_terms(a.solid, None, without=tuple(a.without), control=a.control)
+    except ValueError as exc:
+        ap.error(str(exc))                               # one line, exit 2
     s = STRUCTURES[a.structure]
     dxs = a.dx or [s.dx_full, s.dx_full / 2]
     if a.solid == "tl":
