@@ -159,7 +159,7 @@ def restore(sim, ckpt: Checkpoint) -> dict:
     sim.store.pid[...] = ckpt.arrays["pid"]
     sim.store.index_of[...] = ckpt.arrays["index_of"]
     nl = sim.nl
-    nl.start, nl.nbr = ckpt.arrays["nl_start"].copy(), ckpt.arrays["nl_nbr"].copy()
+    nl.adopt(ckpt.arrays["nl_start"].copy(), ckpt.arrays["nl_nbr"].copy())
     x_ref = ckpt.arrays["nl_x_ref"]
     nl.x_ref = x_ref.copy() if len(x_ref) else None
     meta = ckpt.meta

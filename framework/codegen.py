@@ -38,7 +38,7 @@ import numpy as np
 from . import jit
 from .scheduler import Pass, Plan
 
-CODEGEN_VERSION = "5"  # 5: drivers over a list of rows (the solid sub-step of multirate)
+CODEGEN_VERSION = "6"  # 6: the half-pair driver (each pair once, per-chunk buffers)
 
 
 def cache_dir() -> Path:
@@ -56,7 +56,8 @@ class PassSpec:
     masks[k] / rows[k]: term k is restricted to some body pairs / rows; const_names[k]: the
     names of term k's constants, in the order of ``CV``; subset: the driver loops over the
     rows listed in its last argument ``S`` only (the solid sub-step of the multirate
-    integrator), not over every particle."""
+    integrator), not over every particle; half: the pair pass visits each pair once
+    (:func:`half_driver`) instead of once from each side (:func:`pair_driver`)."""
 
     pass_: Pass
     plan: Plan
@@ -65,12 +66,19 @@ class PassSpec:
     rows: tuple[bool, ...]
     const_names: tuple[tuple[str, ...], ...]
     subset: bool = False
+    half: bool = False
 
     def outputs(self, k: int) -> list[str]:
         """The fields term k returns values for, in order: writes, overrides, constrains,
         accumulates."""
         c = self.pass_.terms[k].cls
         return [*c.writes, *c.overrides, *c.constrains, *c.accumulates]
+
+    @property
+    def gathered(self) -> bool:
+        """A term of the pass declares ``pair_symmetry = "gather"`` (a half pass then walks
+        the full list; otherwise the list of the pairs j > i)."""
+        return any(t.cls.pair_symmetry == "gather" for t in self.pass_.terms)
 
     def ncomp(self, names) -> int:
         return sum(self.plan.fields[n].ncomp for n in names)
@@ -79,9 +87,10 @@ class PassSpec:
 class _Src:
     def __init__(self):
         self.lines: list[str] = []
+        self.indent = 0  # added to every line's level (a loop nested one deeper)
 
     def __call__(self, indent: int, text: str) -> None:
-        self.lines.append("    " * indent + text)
+        self.lines.append("    " * (indent + self.indent) + text)
 
     def text(self) -> str:
         return "\n".join(self.lines) + "\n"
@@ -96,16 +105,17 @@ def generate_pass_source(spec: PassSpec) -> tuple[str, dict]:
     """Source of the driver for one pass, and the globals it imports (name -> object).
 
     Names of the generated locals: per term k ``c{k}`` (constants), ``m{k}``/``rm{k}``/``row{k}``
-    (pair mask, row mask, row flag), ``t{k}_{c}`` (body results), ``s{k}_{c}`` (own sums),
-    ``u{k}_{c}`` (finish results); per field ``o_<name>``, ``a_<name>_<c>``; loop locals ``ii, kk, j,
-    xij, yij, r2, r, w, dw, gx, gy, cx, cy, sx, sy, gi, gj``. No per-term pattern may match a
+    (pair mask, row mask, row flag), ``jrow{k}`` (row j's flag, half pass), ``t{k}_{c}`` (body
+    results), ``s{k}_{c}`` (own sums), ``u{k}_{c}`` (finish results); per field ``o_<name>``,
+    ``a_<name>_<c>``; loop locals ``ii, kk, j, xij, yij, r2, r, w, dw, gx, gy, cx, cy, sx, sy,
+    hx, hy, kx, ky, gi, gj, n, nch, c, cc, q, col, base``. No per-term pattern may match a
     loop local (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared
     distance).
     """
     src = _Src()
     imports = _header(src, spec)
     if spec.pass_.kind == "pair":
-        pair_driver(src, spec)
+        (half_driver if spec.half else pair_driver)(src, spec)
     else:
         particle_driver(src, spec)
     return src.text(), imports
@@ -228,53 +238,44 @@ def pair_driver(src: _Src, spec: PassSpec) -> None:
     _store_row(src, spec, acc, own)
 
 
-def _sum_locals(src: _Src, spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str]]]:
-    """Zeroed local sums: per accumulator field, and per term for its own (written) fields."""
+def _sum_names(spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str]]]:
+    """Names of the local sums: per accumulator field, and per term for its own (written)
+    fields."""
     fields = spec.plan.fields
     acc: dict[str, list[str]] = {}
     for k in range(len(spec.pass_.terms)):
         for fname in spec.outputs(k):
             if fields[fname].role == "accumulator" and fname not in acc:
                 acc[fname] = [f"a_{fname}_{c}" for c in range(fields[fname].ncomp)]
-    for names in acc.values():
-        for v in names:
-            src(2, f"{v} = 0.0")
-    own = {}
-    for k, t in enumerate(spec.pass_.terms):
-        own[k] = [f"s{k}_{c}" for c in range(spec.ncomp((*t.cls.writes, *t.cls.overrides)))]
-        for v in own[k]:
-            src(2, f"{v} = 0.0")
+    own = {k: [f"s{k}_{c}" for c in range(spec.ncomp((*t.cls.writes, *t.cls.overrides)))]
+           for k, t in enumerate(spec.pass_.terms)}
+    return acc, own
+
+
+def half_columns(spec: PassSpec) -> list[str]:
+    """The columns of a half-pair driver's buffer: the local sums, accumulators first."""
+    acc, own = _sum_names(spec)
+    return [v for names in acc.values() for v in names] + [v for k in own for v in own[k]]
+
+
+def _sum_locals(src: _Src, spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str]]]:
+    """The local sums, zeroed."""
+    acc, own = _sum_names(spec)
+    for v in [*(v for names in acc.values() for v in names), *(v for k in own for v in own[k])]:
+        src(2, f"{v} = 0.0")
     return acc, own
 
 
 def _neighbour_loop(src: _Src, spec: PassSpec, modes: list[str], masked: bool,
                     acc: dict[str, list[str]], own: dict[int, list[str]]) -> None:
     src(2, "for kk in range(start[i], start[i + 1]):")
-    for line in ("j = nbr[kk]", "xij = xi - x[j, 0]", "yij = yi - x[j, 1]",
-                 "r2 = xij * xij + yij * yij", "if r2 >= r2max or r2 == 0.0:", "    continue",
-                 "r = sqrt(r2)", "w = _kw(r, h)", "dw = _kdw(r, h) / r", "gx = dw * xij",
-                 "gy = dw * yij"):
-        src(3, line)
-    if "corrected" in modes:
-        src(3, "cx = l00 * gx + l01 * gy")
-        src(3, "cy = l10 * gx + l11 * gy")
-    if "symmetric" in modes:  # (L_i + L_j) / 2 . grad W: antisymmetric in i <-> j
-        src(3, "sx = 0.5 * ((l00 + L[j, 0]) * gx + (l01 + L[j, 1]) * gy)")
-        src(3, "sy = 0.5 * ((l10 + L[j, 2]) * gx + (l11 + L[j, 3]) * gy)")
+    src(3, "j = nbr[kk]")
+    _geometry(src, modes)
     if masked:
         src(3, "gj = g[j]")
-    for k, t in enumerate(spec.pass_.terms):
-        ind = 3
-        cond = ([f"row{k}"] if spec.rows[k] else []) + (
-            [f"m{k}[gi, gj] != 0"] if spec.masks[k] else [])
-        if cond:
-            src(3, f"if {' and '.join(cond)}:")
-            ind = 4
-        grad = {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"}[modes[k]]
-        targets = own[k] + [v for fname in t.cls.accumulates for v in acc[fname]]
-        src(ind, f"{_unpack(k, len(targets))} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
-        for pos, v in enumerate(targets):
-            src(ind, f"{v} += t{k}_{pos}")
+    _bind_weights(src, spec, "j", 3)
+    for k in range(len(spec.pass_.terms)):
+        _call(src, spec, k, modes, "i", own, acc, 3)
 
 
 def _store_row(src: _Src, spec: PassSpec, acc: dict[str, list[str]],
@@ -301,6 +302,239 @@ def _store_row(src: _Src, spec: PassSpec, acc: dict[str, list[str]],
     for fname, names in acc.items():
         for c, v in enumerate(names):
             src(2, _store(fields[fname], fname, c, v, "+="))
+
+
+# --------------------------------------------------------------------------- half pairs
+def half_driver(src: _Src, spec: PassSpec) -> None:
+    """Each pair (i, j > i) once: its contribution to i summed in locals, to j added to the
+    buffer of the chunk of rows being walked; then each row's sum over the chunks.
+
+    The rows are cut into chunks (``CB``: bounds, by pair count, fixed by the neighbour list
+    and not by the thread count); chunk c owns the buffer rows ``BO[c]:BO[c+1]`` of ``B``, one
+    per particle from its first row to the last neighbour it reaches. Only one thread writes
+    a chunk's buffer and the rows are summed over the chunks in increasing order, so the
+    result is race-free and the same for every run (and every thread count). The body of a
+    term that declares ``pair_symmetry = "gather"`` runs for every neighbour from row i's side
+    only, as in :func:`pair_driver`. The others run once from each side of the pair (the
+    second call is the gather form's call for row j, with x_ji = -x_ij and grad_j W_ji =
+    -grad_i W_ij: the same numbers to the bit), so the geometry and the kernel are evaluated
+    once per pair, and the sums differ from the gather form's only in their order."""
+    p, plan = spec.pass_, spec.plan
+    masked = any(spec.masks) or any(spec.rows)
+    modes = [plan.gradient_of(t) for t in p.terms]
+    src(0, "def run(start, nbr, h, r2max, f, CV, M, R, CB, BO, B):")
+    src(1, "n = start.shape[0] - 1")
+    src(1, "x = f.x")
+    _prologue(src, spec, masked)
+    if "corrected" in modes or "symmetric" in modes:
+        src(1, f"L = f.{plan.corrector}")
+    src(1, "nch = CB.shape[0] - 1")
+    src(1, "for c in prange(nch):")
+    src(2, "base = BO[c] - CB[c]")
+    src(2, "for q in range(BO[c], BO[c + 1]):")
+    src(3, "for col in range(B.shape[1]):")
+    src(4, "B[q, col] = 0.0")
+    _constants(src, spec)
+    src(2, "for i in range(CB[c], CB[c + 1]):")
+    src.indent = 1  # the row's code one level deeper than in pair_driver
+    acc, own = _half_row(src, spec, modes, masked)
+    src.indent = 0
+    _half_reduce(src, spec, masked, acc, own)
+
+
+def _half_row(src: _Src, spec: PassSpec, modes, masked):
+    """Row i of a chunk: its pairs with j > i (both sides), its gather-only terms, then its
+    own sums added to its buffer row."""
+    p = spec.pass_
+    if masked:
+        src(2, "gi = g[i]")
+    for k in range(len(p.terms)):
+        if spec.rows[k]:
+            src(2, f"row{k} = rm{k}[gi] != 0")
+    src(2, "xi = x[i, 0]")
+    src(2, "yi = x[i, 1]")
+    if "corrected" in modes or "symmetric" in modes:
+        src(2, "l00 = L[i, 0]; l01 = L[i, 1]; l10 = L[i, 2]; l11 = L[i, 3]")
+    acc, own = _sum_locals(src, spec)
+    _bind_weights(src, spec, "i", 2)
+    cols = half_columns(spec)
+    gather = [k for k, t in enumerate(p.terms) if t.cls.pair_symmetry == "gather"]
+    half = [k for k in range(len(p.terms)) if k not in gather]
+    src(2, "for kk in range(start[i], start[i + 1]):")  # the half list unless gathered
+    src(3, "j = nbr[kk]")
+    if masked:
+        src(3, "gj = g[j]")
+    for k in half:
+        if spec.rows[k]:
+            src(3, f"jrow{k} = rm{k}[gj] != 0")
+    if all(spec.rows) and not gather:  # every term restricted to some rows: skip the others
+        either = " or ".join(f"row{k} or jrow{k}" for k in range(len(p.terms)))
+        src(3, f"if not ({either}):")
+        src(4, "continue")
+    _geometry(src, modes, half=True)
+    _bind_weights(src, spec, "j", 3)
+    for k in gather:
+        _call(src, spec, k, modes, "i", own, acc, 3)
+    ind = 3
+    if gather and half:
+        src(3, "if j < i:")
+        src(4, "continue")
+    # row j's sums of this pair in locals, stored once at its end: a store into B between two
+    # bodies would make the compiler reload every field the next body reads (B may alias them)
+    jcols = [v for v in cols if any(v in _targets(spec, k, own, acc) for k in half)]
+    for v in jcols:
+        src(ind, f"j_{v} = 0.0")
+    for k in half:
+        if _once(spec, k, modes):
+            _call_once(src, spec, k, modes, own, acc, ind)
+        else:
+            _call(src, spec, k, modes, "i", own, acc, ind)
+            _call(src, spec, k, modes, "j", own, acc, ind)
+    _store_sums(src, spec, own, cols, jcols, "j", ind)
+    _store_sums(src, spec, own, cols, cols, "i", 2)
+    return acc, own
+
+
+def _store_sums(src: _Src, spec: PassSpec, own, cols, names, side: str, ind: int) -> None:
+    """Add a row's sums (``names``) to its buffer row: row i's at the end of its pairs, row
+    j's at the end of the pair; a term's own sums only where the term acts on the row."""
+    pre, flag = ("j_", "jrow") if side == "j" else ("", "row")
+    for v in names:
+        k = next((k for k, vs in own.items() if v in vs), None)
+        line = f"B[base + {side}, {cols.index(v)}] += {pre}{v}"
+        if k is not None and spec.rows[k]:
+            src(ind, f"if {flag}{k}:")
+            src(ind + 1, line)
+        else:
+            src(ind, line)
+
+
+def _geometry(src: _Src, modes: list[str], half: bool = False) -> None:
+    """x_ij, r, W, grad_i W_ij (plain, corrected, symmetric) of the pair; in a half pass also
+    the gradients of row j's side (h: plain, k: corrected; the symmetric one is -(sx, sy))."""
+    for line in ("xij = xi - x[j, 0]", "yij = yi - x[j, 1]", "r2 = xij * xij + yij * yij",
+                 "if r2 >= r2max or r2 == 0.0:", "    continue", "r = sqrt(r2)", "w = _kw(r, h)",
+                 "dw = _kdw(r, h) / r", "gx = dw * xij", "gy = dw * yij"):
+        src(3, line)
+    if "corrected" in modes:
+        src(3, "cx = l00 * gx + l01 * gy")
+        src(3, "cy = l10 * gx + l11 * gy")
+    if "symmetric" in modes:  # (L_i + L_j) / 2 . grad W: antisymmetric in i <-> j
+        src(3, "sx = 0.5 * ((l00 + L[j, 0]) * gx + (l01 + L[j, 1]) * gy)")
+        src(3, "sy = 0.5 * ((l10 + L[j, 2]) * gx + (l11 + L[j, 3]) * gy)")
+    if half:
+        src(3, "hx = -gx")
+        src(3, "hy = -gy")
+        if "corrected" in modes:
+            src(3, "kx = L[j, 0] * hx + L[j, 1] * hy")
+            src(3, "ky = L[j, 2] * hx + L[j, 3] * hy")
+
+
+_GRAD = {"i": {"plain": "gx, gy", "corrected": "cx, cy", "symmetric": "sx, sy"},
+         "j": {"plain": "hx, hy", "corrected": "kx, ky", "symmetric": "-sx, -sy"}}
+
+
+def _targets(spec: PassSpec, k: int, own, acc) -> list[str]:
+    """The local sums term k's body adds to, in the order of its results."""
+    return own[k] + [v for fname in spec.pass_.terms[k].cls.accumulates for v in acc[fname]]
+
+
+def _call(src: _Src, spec: PassSpec, k: int, modes, side: str, own, acc, ind: int) -> None:
+    """Term k's body for one side of the pair: row i's into its local sums, row j's (a half
+    pass) into the pair's sums for j (``j_<sum>``); times the other particle's weight for a
+    term that declares ``pair_weight``."""
+    a, b, geo = ("i", "j", "xij, yij") if side == "i" else ("j", "i", "-xij, -yij")
+    cond = _side_condition(spec, k, side)
+    if cond:
+        src(ind, f"if {cond}:")
+        ind += 1
+    grad = _GRAD[side][modes[k]]
+    targets = _targets(spec, k, own, acc)
+    weight = _weight_local(spec, k, b)
+    src(ind, f"{_unpack(k, len(targets))} = _b{k}({a}, {b}, {geo}, r, w, {grad}, f, c{k})")
+    for pos, v in enumerate(targets):
+        src(ind, f"{'j_' if side == 'j' else ''}{v} += {weight}t{k}_{pos}")
+
+
+def _call_once(src: _Src, spec: PassSpec, k: int, modes, own, acc, ind: int) -> None:
+    """A term that declares its pair symmetry, in a half pass: one call of its body for the
+    pair, S_ij, added to row i times w_j and to row j times +/- w_i."""
+    ci, cj = _side_condition(spec, k, "i"), _side_condition(spec, k, "j")
+    if ci:
+        src(ind, f"if ({ci}) or ({cj}):")
+        ind += 1
+    targets = _targets(spec, k, own, acc)
+    grad = _GRAD["i"][modes[k]]
+    src(ind, f"{_unpack(k, len(targets))} = _b{k}(i, j, xij, yij, r, w, {grad}, f, c{k})")
+    sign = "+=" if spec.pass_.terms[k].cls.pair_symmetry == "symmetric" else "-="
+    for cond, lines in ((ci, [f"{v} += {_weight_local(spec, k, 'j')}t{k}_{pos}"
+                              for pos, v in enumerate(targets)]),
+                        (cj, [f"j_{v} {sign} {_weight_local(spec, k, 'i')}t{k}_{pos}"
+                              for pos, v in enumerate(targets)])):
+        if cond:
+            src(ind, f"if {cond}:")
+        for line in lines:
+            src(ind + bool(cond), line)
+
+
+def _side_condition(spec: PassSpec, k: int, side: str) -> str:
+    """When term k acts on row ``side`` (i or j) of the pair: '' = always."""
+    a, b = ("i", "j") if side == "i" else ("j", "i")
+    cond = ([f"row{k}" if side == "i" else f"jrow{k}"] if spec.rows[k] else []) + (
+        [f"m{k}[g{a}, g{b}] != 0"] if spec.masks[k] else [])
+    return " and ".join(cond)
+
+
+def pair_weights(spec: PassSpec) -> list[str]:
+    """The distinct ``pair_weight`` declarations of the pass's terms (``wt{n}_i``/``_j``)."""
+    out: list[str] = []
+    for t in spec.pass_.terms:
+        wgt = getattr(t.cls, "pair_weight", None)
+        if wgt and wgt not in out:
+            out.append(wgt)
+    return out
+
+
+def _weight_local(spec: PassSpec, k: int, side: str) -> str:
+    """``"wt{n}_<side> * "`` for a weighted term k, else ''."""
+    wgt = getattr(spec.pass_.terms[k].cls, "pair_weight", None)
+    return f"wt{pair_weights(spec).index(wgt)}_{side} * " if wgt else ""
+
+
+def _bind_weights(src: _Src, spec: PassSpec, side: str, ind: int) -> None:
+    """``wt{n}_<side> = <weight of particle side>``: ``"m"`` -> f.m[j], ``"m/rho"`` ->
+    f.m[j] / f.rho[j]."""
+    for n, wgt in enumerate(pair_weights(spec)):
+        expr = " / ".join(f"f.{name}[{side}]" for name in wgt.split("/"))
+        src(ind, f"wt{n}_{side} = {expr}")
+
+
+def _once(spec: PassSpec, k: int, modes) -> bool:
+    """Term k evaluated once per pair in a half pass: it declares its symmetry and its
+    gradient keeps it (plain, or the symmetric corrected one)."""
+    return (spec.pass_.terms[k].cls.pair_symmetry in ("symmetric", "antisymmetric")
+            and modes[k] in ("plain", "symmetric"))
+
+
+def _half_reduce(src: _Src, spec: PassSpec, masked: bool, acc, own) -> None:
+    """Each row: its sums over the chunks' buffers (in chunk order), stored as the gather
+    driver stores them."""
+    cols = half_columns(spec)
+    src(1, "for i in prange(n):")
+    if masked:
+        src(2, "gi = g[i]")
+    _constants(src, spec)
+    for k in range(len(spec.pass_.terms)):
+        if spec.rows[k]:
+            src(2, f"row{k} = rm{k}[gi] != 0")
+    for v in cols:
+        src(2, f"{v} = 0.0")
+    src(2, "for cc in range(nch):")
+    src(3, "q = BO[cc] - CB[cc] + i")
+    src(3, "if CB[cc] <= i and q < BO[cc + 1]:")
+    for col, v in enumerate(cols):
+        src(4, f"{v} += B[q, {col}]")
+    _store_row(src, spec, acc, own)
 
 
 # --------------------------------------------------------------------------- loading

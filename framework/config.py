@@ -130,6 +130,12 @@ class NeighbourConfig(Strict):
                         description="neighbour-search margin beyond the support, as a fraction "
                         "of h; the list is rebuilt when a particle moved skin/2 [1]")
     sort: bool = Field(True, description="reorder particles by cell at rebuilds (memory locality)")
+    pairs: Literal["half", "gather"] = Field(
+        "half", description="how a pair pass visits the pairs: 'half' = each pair once, its "
+        "contributions added to both particles (the geometry and kernel evaluated once; "
+        "deterministic, docs/performance.md); 'gather' = each particle's row from its own "
+        "neighbours, so every pair twice (the engine before the half-pair drivers; the same "
+        "results to round-off)")
 
 
 class ProbeConfig(Strict):

@@ -121,8 +121,67 @@ class CellGrid:
         self.cell_start, self.order = _counting_sort(self.cid, self.ncx * self.ncy)
 
 
+@numba.njit(**PARALLEL)
+def _upper(start, nbr, counts, hstart, hnbr, fill):
+    """Count (fill=False) or copy (fill=True) each row's neighbours j > i, in list order."""
+    n = start.shape[0] - 1
+    for i in prange(n):
+        k = hstart[i] if fill else 0
+        for kk in range(start[i], start[i + 1]):
+            j = nbr[kk]
+            if j > i:
+                if fill:
+                    hnbr[k] = j
+                k += 1
+        if not fill:
+            counts[i] = k
+
+
+def upper_list(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The half list: each pair once, as j > i in row i (CSR, like the full list)."""
+    n = start.shape[0] - 1
+    counts = np.zeros(n, dtype=np.int64)
+    _upper(start, nbr, counts, start, nbr, False)
+    hstart = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=hstart[1:])
+    hnbr = np.empty(int(hstart[-1]), dtype=np.int64)
+    _upper(start, nbr, counts, hstart, hnbr, True)
+    return hstart, hnbr
+
+
+def chunk_count(n: int) -> int:
+    """Chunks of rows of the half-pair drivers for n particles (a function of n only, so a
+    run's sums do not depend on its thread count)."""
+    return int(min(CHUNKS_MAX, max(1, n // CHUNK_ROWS)))
+
+
+CHUNK_ROWS = 2048
+CHUNKS_MAX = 16
+
+
+def chunk_layout(start: np.ndarray, nbr: np.ndarray, nch: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows cut into ``nch`` chunks of equal row counts, and each chunk's buffer.
+
+    Returns ``(bounds, offsets)``: chunk c holds rows ``bounds[c]:bounds[c+1]``; its buffer
+    rows are ``offsets[c]:offsets[c+1]``, one per particle from ``bounds[c]`` to the last
+    neighbour any of its rows has (:func:`hydrosph.codegen.half_driver`). The bounds depend on
+    the particle count only, not on the list: the sums of a row then do not depend on when the
+    list was built (a resumed run rebuilds it at another step and stays bit-identical)."""
+    n = start.shape[0] - 1
+    bounds = (np.arange(nch + 1, dtype=np.int64) * n) // nch
+    reach = bounds[1:].copy()
+    for c in range(nch):
+        seg = nbr[start[bounds[c]]:start[bounds[c + 1]]]
+        if seg.size:
+            reach[c] = max(reach[c], int(seg.max()) + 1)
+    offsets = np.zeros(nch + 1, dtype=np.int64)
+    np.cumsum(reach - bounds[:-1], out=offsets[1:])
+    return bounds, offsets
+
+
 class NeighbourList:
-    """CSR neighbour list: neighbours of i are ``nbr[start[i]:start[i+1]]``."""
+    """CSR neighbour list: neighbours of i are ``nbr[start[i]:start[i+1]]``; ``bounds`` and
+    ``offsets`` are its :func:`chunk_layout` for the half-pair drivers."""
 
     def __init__(self, support_radius: float, skin: float):
         self.support_radius = support_radius
@@ -132,6 +191,9 @@ class NeighbourList:
         self.nbr = np.zeros(0, dtype=np.int64)
         self.x_ref = None
         self.builds = 0
+        self.hstart, self.hnbr = self.start, self.nbr
+        self.bounds = np.zeros(2, dtype=np.int64)
+        self.offsets = np.zeros(2, dtype=np.int64)
 
     def sort_permutation(self, x: np.ndarray) -> np.ndarray:
         """Permutation that orders particles cell by cell (apply it to every array)."""
@@ -147,9 +209,17 @@ class NeighbourList:
         np.cumsum(counts, out=start[1:])
         nbr = np.empty(int(start[-1]), dtype=np.int64)
         _scan(*args, start, nbr, True)
-        self.start, self.nbr = start, nbr
+        self.adopt(start, nbr)
         self.x_ref = x.copy()
         self.builds += 1
+
+    def adopt(self, start: np.ndarray, nbr: np.ndarray) -> None:
+        """Use this CSR list (a build's, or a checkpoint's) and derive its half list and
+        chunk layout."""
+        self.start, self.nbr = start, nbr
+        self.hstart, self.hnbr = upper_list(start, nbr)
+        self.bounds, self.offsets = chunk_layout(self.hstart, self.hnbr,
+                                                 chunk_count(start.shape[0] - 1))
 
     def needs_rebuild(self, x: np.ndarray) -> bool:
         if self.x_ref is None or self.x_ref.shape != x.shape:

@@ -22,7 +22,7 @@ import numpy as np
 from numba.core import types
 from numba.core.errors import NumbaError
 
-from .codegen import PassSpec, load_pass
+from .codegen import PassSpec, half_columns, load_pass
 from .errors import HydrosphError, PluginError
 from .terms import AFTER_STEP
 
@@ -41,6 +41,7 @@ class CompiledPass:
     flat: np.ndarray                     # every constant, in the order of the generated CV
     masks: tuple                         # the M (and, for pair passes, R) arguments
     rows: np.ndarray | None = None       # the rows a subset driver loops over (S)
+    buffer: np.ndarray | None = None     # a half-pair driver's per-chunk sums (B)
 
     @property
     def pass_(self):
@@ -56,17 +57,31 @@ class CompiledPass:
 
     def arguments(self, f, nl, h: float, r2max: float) -> tuple:
         tail = (self.rows,) if self.spec.subset else ()
+        if self.spec.half:
+            tail = (nl.bounds, nl.offsets, self._buffer(int(nl.offsets[-1])))
+            if not self.spec.gathered:  # every pair once: the list of the pairs j > i
+                return (nl.hstart, nl.hnbr, h, r2max, f, self.flat, *self.masks, *tail)
         if self.kind == "pair":
             return (nl.start, nl.nbr, h, r2max, f, self.flat, *self.masks, *tail)
         return (f, self.flat, *self.masks, *tail)
+
+    def _buffer(self, rows: int) -> np.ndarray:
+        """The half-pair buffer, grown (with a margin) when the layout needs more rows."""
+        if self.buffer is None or self.buffer.shape[0] < rows:
+            cols = max(1, len(half_columns(self.spec)))
+            self.buffer = np.zeros((max(1, int(rows * 1.25)), cols))
+        return self.buffer
 
     def __call__(self, f, nl, h: float, r2max: float) -> None:
         self.func(*self.arguments(f, nl, h, r2max))
 
 
 def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
-                 r2max: float = 0.0) -> tuple[list[CompiledPass], list[CompiledPass]]:
+                 r2max: float = 0.0, half: bool = False
+                 ) -> tuple[list[CompiledPass], list[CompiledPass]]:
     """(passes of the rate evaluation, constraint passes run after each step).
+
+    ``half``: the pair passes visit each pair once (:func:`hydrosph.codegen.half_driver`).
 
     With ``f`` (the particle store's fields) and ``nl`` (a neighbour list) every driver is
     compiled for their types now; without them (``hydrosph validate``) only the constants and
@@ -75,7 +90,7 @@ def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
     for p in plan.passes:
         sel = [selection.of_pair_term(t) if p.kind == "pair" else
                (selection.of_particle_term(t), None) for t in p.terms]
-        cp = _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max)
+        cp = _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, half=half)
         if cp is not None:
             (after if p.stage in AFTER_STEP else rates).append(cp)
     return rates, after
@@ -128,13 +143,15 @@ def compile_subset(sub, sels, kernel, ctx, f, nl, h: float, r2max: float,
     return out
 
 
-def _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, rows=None) -> CompiledPass | None:
+def _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, rows=None,
+                  half: bool = False) -> CompiledPass | None:
     consts = {k: _constants(t, ctx) for k, t in enumerate(p.terms)}
     if f is None:
         return None
     spec = PassSpec(p, plan, kernel, tuple(m is not None for m, _ in sel),
                     tuple(r is not None for _, r in sel),
-                    tuple(tuple(consts[k]) for k in range(len(p.terms))), rows is not None)
+                    tuple(tuple(consts[k]) for k in range(len(p.terms))), rows is not None,
+                    half and p.kind == "pair" and rows is None)
     func, source, cached = load_pass(spec)
     flat = np.array([float(v) for k in range(len(p.terms)) for v in consts[k].values()]
                     or [0.0])

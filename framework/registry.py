@@ -169,12 +169,41 @@ def _check_term(cls, plugin: str) -> None:
         raise PluginError(f"term '{cls.name}' (plugin '{plugin}'): `finish` must be a "
                           f"numba.njit(inline='always') function")
     _check_arity(cls, kind, plugin)
+    if kind == "pair":
+        _check_symmetry(cls, plugin)
     if not (isinstance(cls.Params, type) and issubclass(cls.Params, TermParams)):
         raise PluginError(f"term '{cls.name}': Params must subclass hydrosph.terms.TermParams")
     for other in cls.reads_params:
         if not (isinstance(other, str) and other.isidentifier()):
             raise PluginError(f"term '{cls.name}': reads_params must list term names "
                               f"(got {other!r})")
+
+
+SYMMETRIES = ("mirror", "symmetric", "antisymmetric", "gather")
+
+
+def _check_symmetry(cls, plugin: str) -> None:
+    """``pair_symmetry`` is one of SYMMETRIES; ``pair_weight`` names read fields ("m",
+    "m/rho") and is declared with a symmetry."""
+    where = f"term '{cls.name}' (plugin '{plugin}')"
+    if cls.pair_symmetry not in SYMMETRIES:
+        raise PluginError(f"{where}: pair_symmetry {cls.pair_symmetry!r} is not one of "
+                          f"{', '.join(SYMMETRIES)}")
+    wgt = cls.pair_weight
+    if cls.pair_symmetry in ("symmetric", "antisymmetric") and not wgt:
+        raise PluginError(f"{where}: a declared pair_symmetry needs pair_weight (the other "
+                          f"particle's weight its body leaves out, e.g. \"m\"; see "
+                          f"docs/plugin-author.md)")
+    if wgt is None:
+        return
+    names = wgt.split("/") if isinstance(wgt, str) else []
+    if not 1 <= len(names) <= 2 or not all(n.isidentifier() for n in names):
+        raise PluginError(f"{where}: pair_weight {wgt!r} must be a field name or a ratio of "
+                          f"two (\"m\", \"m/rho\")")
+    missing = [n for n in names if n not in cls.reads]
+    if missing:
+        raise PluginError(f"{where}: pair_weight {wgt!r} uses {', '.join(missing)}, which "
+                          f"the term does not list in `reads`")
 
 
 #: the arguments of each body the generated drivers call

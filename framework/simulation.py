@@ -68,7 +68,7 @@ class Simulation:
                           terms=config.enabled_terms())
         self.passes, self.after_step = compile_plan(
             self.plan, self.selection, self.kernel, ctx, self.store.f if compile else None,
-            self.nl, self.h, self.r2max)
+            self.nl, self.h, self.r2max, half=config.neighbours.pairs == "half")
         produced = self.plan.produced()
         specs = registry.fields.specs
         self.accumulators = [n for n, s in specs.items() if s.role == "accumulator" and n in produced]

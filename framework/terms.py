@@ -168,6 +168,18 @@ class PairTerm(Term):
     gradient: ClassVar[str] = "corrected"
     pair: ClassVar[Any] = None
     finish: ClassVar[Any] = None
+    #: How the half-pair engine (``neighbours.pairs: half``) may evaluate the pair (i, j):
+    #: "mirror" (default) = the body is called for (i, j) and for (j, i), exactly as the gather
+    #: form would call it for both rows; "symmetric" / "antisymmetric" = the body's result
+    #: S_ij satisfies S_ji = +S_ij / -S_ij, so it is called once and added to both rows (only
+    #: with a plain or symmetric gradient; a corrected one breaks the symmetry and the term is
+    #: mirrored); "gather" = always from row i's side over all its neighbours.
+    pair_symmetry: ClassVar[str] = "mirror"
+    #: The weight of the other particle the driver multiplies the body's result by: row i gets
+    #: w_j S_ij (and, for a declared symmetry, row j gets +/- w_i S_ij). A field name ("m") or
+    #: a ratio of two ("m/rho": the volume); None = the body returns the contribution itself.
+    #: A term declaring a symmetry must declare its weight (the body then leaves out m_j).
+    pair_weight: ClassVar[str | None] = None
 
 
 class ParticleTerm(Term):

@@ -57,8 +57,7 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     rxx = R[i, 0] + R[j, 0]
     rxy = R[i, 1] + R[j, 1]
     ryy = R[i, 2] + R[j, 2]
-    mf = f.m[j] * fq
-    return (mf * (rxx * gx + rxy * gy), mf * (rxy * gx + ryy * gy))
+    return (fq * (rxx * gx + rxy * gy), fq * (rxy * gx + ryy * gy))  # times m_j (Eq 19)
 
 
 class ArtificialStressTensor(ParticleTerm):
@@ -87,6 +86,8 @@ class ArtificialStress(PairTerm):
     equations = "Eq 19-26"
     reads = ("R", "m")
     accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     companions = (ArtificialStressTensor,)
     Params = ArtificialStressParams
     pair = staticmethod(_pair)

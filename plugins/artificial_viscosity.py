@@ -52,8 +52,7 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
         alpha = c.alpha
         beta = c.beta
     pi = (-alpha * cij * phi + beta * phi * phi) / rhoij     # (Eq 18a)
-    mj = f.m[j]
-    return (-mj * pi * gx, -mj * pi * gy)
+    return (-pi * gx, -pi * gy)                              # times m_j (Eq 17)
 
 
 class ArtificialViscosity(PairTerm):
@@ -69,6 +68,8 @@ class ArtificialViscosity(PairTerm):
     equations = "Eq 17-18"
     reads = ("v", "rho", "c0", "m", "phase")
     accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     Params = ArtificialViscosityParams
     pair = staticmethod(_pair)
 

@@ -31,9 +31,9 @@ class KGCParams(TermParams):
 
 @numba.njit(inline="always")
 def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
-    vj = f.m[j] / f.rho[j]
-    # (Eq 16) entries: x_ji dW/dx_i, y_ji dW/dx_i, x_ji dW/dy_i, y_ji dW/dy_i, times V_j
-    return (-xij * gx * vj, -yij * gx * vj, -xij * gy * vj, -yij * gy * vj)
+    # (Eq 16) entries: x_ji dW/dx_i, y_ji dW/dx_i, x_ji dW/dy_i, y_ji dW/dy_i (times V_j,
+    # pair_weight: symmetric in i <-> j, so the half-pair engine evaluates each pair once)
+    return (-xij * gx, -yij * gx, -xij * gy, -yij * gy)
 
 
 @numba.njit(inline="always")
@@ -55,6 +55,8 @@ class KernelGradientCorrection(PairTerm):
     gradient = "plain"
     reads = ("x", "m", "rho")
     writes = ("L",)
+    pair_symmetry = "symmetric"
+    pair_weight = "m/rho"
     provides = ("corrected_gradient",)
     gradient_correction = "L"  # pair terms then get L_i grad W (Eq 15)
     fields = (FieldSpec("L", "1", "KGC correction matrix (Eq 16)", TENSOR2),)

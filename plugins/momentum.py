@@ -2,7 +2,9 @@
 
     dv_i/dt = sum_j m_j (sigma_i / rho_i^2 + sigma_j / rho_j^2) . grad_i W_ij
 
-Antisymmetric in i <-> j with the plain gradient, so it conserves total momentum exactly.
+Antisymmetric in i <-> j with the plain gradient, so it conserves total momentum exactly. The body
+returns the pair's S_ij = (sigma_i / rho_i^2 + sigma_j / rho_j^2) . grad_i W_ij (S_ji = -S_ij); the
+engine adds m_j S_ij to i and, evaluating the pair once, -m_i S_ij to j (``pair_weight``).
 Artificial viscosity and artificial stress (the extra terms of Eq 17) are separate plugins.
 """
 
@@ -21,8 +23,7 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     sxx = (tau[i, 0] - p[i]) * ri2 + (tau[j, 0] - p[j]) * rj2   # (Eq 3, 12)
     sxy = tau[i, 1] * ri2 + tau[j, 1] * rj2
     syy = (tau[i, 2] - p[i]) * ri2 + (tau[j, 2] - p[j]) * rj2
-    mj = f.m[j]
-    return (mj * (sxx * gx + sxy * gy), mj * (sxy * gx + syy * gy))
+    return (sxx * gx + sxy * gy, sxy * gx + syy * gy)                   # times m_j (Eq 12)
 
 
 class Momentum(PairTerm):
@@ -38,6 +39,8 @@ class Momentum(PairTerm):
     equations = "Eq 12, 3"
     reads = ("p", "tau", "rho", "m")
     accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     Params = TermParams
     pair = staticmethod(_pair)
 

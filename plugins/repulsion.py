@@ -40,10 +40,8 @@ def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     else:
         return (0.0, 0.0)
     cs = c.c if c.c > 0.0 else max(f.c0[i], f.c0[j])
-    mi = f.m[i]
-    mj = f.m[j]
-    s = c.strength * cs * cs * chi * fe / (r * r) * (2.0 * mj / (mi + mj))  # (Eq 27)
-    return (s * xij, s * yij)
+    s = c.strength * cs * cs * chi * fe / (r * r) * (2.0 / (f.m[i] + f.m[j]))  # (Eq 27)
+    return (s * xij, s * yij)                                   # times m_j
 
 
 class Repulsion(PairTerm):
@@ -55,6 +53,8 @@ class Repulsion(PairTerm):
     gradient = "plain"
     reads = ("c0", "m")
     accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     Params = RepulsionParams
     pair = staticmethod(_pair)
 

@@ -16,10 +16,9 @@ from hydrosph.terms import BULK_PAIRS, MOVING, PairTerm, TermParams
 @numba.njit(inline="always")
 def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     v = f.v
-    vj = f.m[j] / f.rho[j]
-    dvx = (v[j, 0] - v[i, 0]) * vj
-    dvy = (v[j, 1] - v[i, 1]) * vj
-    return (dvx * gx, dvx * gy, dvy * gx, dvy * gy)
+    dvx = v[j, 0] - v[i, 0]
+    dvy = v[j, 1] - v[i, 1]
+    return (dvx * gx, dvx * gy, dvy * gx, dvy * gy)  # times V_j = m_j / rho_j
 
 
 class VelocityGradient(PairTerm):
@@ -32,6 +31,8 @@ class VelocityGradient(PairTerm):
     equations = "Eq 6-7, 14"
     reads = ("v", "m", "rho")
     writes = ("grad_v",)
+    pair_symmetry = "symmetric"
+    pair_weight = "m/rho"
     fields = (FieldSpec("grad_v", "s-1", "velocity gradient dv_k/dx_l", TENSOR2),)
     Params = TermParams
     pair = staticmethod(_pair)

@@ -21,11 +21,10 @@ from hydrosph.terms import MOVING, PairTerm, TermParams
 @numba.njit(inline="always")
 def _strain_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     v = f.v
-    vol = f.m[j] / f.rho[j]
-    ux = (v[j, 0] - v[i, 0]) * vol
-    uy = (v[j, 1] - v[i, 1]) * vol
+    ux = v[j, 0] - v[i, 0]
+    uy = v[j, 1] - v[i, 1]
     div = (ux * gx + uy * gy) * (2.0 / 3.0)
-    return (2.0 * ux * gx - div, ux * gy + uy * gx, 2.0 * uy * gy - div)  # (Eq 14)
+    return (2.0 * ux * gx - div, ux * gy + uy * gx, 2.0 * uy * gy - div)  # (Eq 14), times V_j
 
 
 class StrainRate(PairTerm):
@@ -36,6 +35,8 @@ class StrainRate(PairTerm):
     equations = "Eq 4, 14"
     reads = ("v", "m", "rho")
     writes = ("strain_rate",)
+    pair_symmetry = "symmetric"
+    pair_weight = "m/rho"
     default_on = ("fluid",)
     fields = (FieldSpec("strain_rate", "s-1", "rate of shear strain epsilon of Eq 4", SYM2),)
     Params = TermParams
@@ -50,8 +51,7 @@ def _viscous_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     sxx = ai * e[i, 0] + aj * e[j, 0]
     sxy = ai * e[i, 1] + aj * e[j, 1]
     syy = ai * e[i, 2] + aj * e[j, 2]
-    mj = f.m[j]
-    return (mj * (sxx * gx + sxy * gy), mj * (sxy * gx + syy * gy))  # (Eq 13)
+    return (sxx * gx + sxy * gy, sxy * gx + syy * gy)  # (Eq 13), times m_j
 
 
 class Viscosity(PairTerm):
@@ -65,6 +65,8 @@ class Viscosity(PairTerm):
     default_between = (("fluid", "fluid"), ("fluid", "solid"), ("fluid", "wall"))
     reads = ("strain_rate", "mu", "rho", "m")
     accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     companions = (StrainRate,)
     Params = TermParams
     pair = staticmethod(_viscous_pair)

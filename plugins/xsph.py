@@ -21,7 +21,7 @@ class XSPHParams(TermParams):
 @numba.njit(inline="always")
 def _pair(i, j, xij, yij, r, w, gx, gy, f, c):
     v = f.v
-    s = c.eps * f.m[j] / (0.5 * (f.rho[i] + f.rho[j])) * w
+    s = c.eps / (0.5 * (f.rho[i] + f.rho[j])) * w  # times m_j
     return (s * (v[j, 0] - v[i, 0]), s * (v[j, 1] - v[i, 1]))
 
 
@@ -36,6 +36,8 @@ class XSPH(PairTerm):
     gradient = "plain"
     reads = ("v", "m", "rho")
     accumulates = ("v_extra",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
     Params = XSPHParams
     pair = staticmethod(_pair)
 

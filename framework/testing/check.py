@@ -170,13 +170,19 @@ def _momentum(sim) -> tuple[float, int]:
     return float(rel[k]), k
 
 
+#: Both pair loops of the engine are checked: the gather form, then the half-pair driver
+#: (the default, so the reported simulation is a default one).
+PAIR_LOOPS = ("gather", "half")
+
+
 def check_term(term, reference: Callable, *, params: dict | None = None,
                with_terms: dict | None = None, kgc: bool | str = False,
                case: TinyCase | None = None, plugins=(), rtol: float = 1e-10,
                atol: float | None = None, conserves_momentum: bool = False,
                momentum_tol: float = 1e-12, allow_zero: bool = False,
                config: dict | None = None) -> TermCheck:
-    """Evaluate one term on a tiny case and compare every field it produces with a reference.
+    """Evaluate one term on a tiny case and compare every field it produces with a reference,
+    with each pair loop of the engine (``neighbours.pairs``: gather, half).
 
     Parameters
     ----------
@@ -226,7 +232,7 @@ def check_term(term, reference: Callable, *, params: dict | None = None,
     ------
     AssertionError
         A field differs from the reference (the message names the term, the field, the worst
-        particle and the error), a reference is zero everywhere, or momentum is not conserved.
+        particle, the error and the pair loop), a reference is zero everywhere, or momentum is not conserved.
     ValueError
         The term is not registered, or ``reference`` misses a field the term produces.
     """
@@ -240,12 +246,18 @@ def check_term(term, reference: Callable, *, params: dict | None = None,
         raise ValueError(f"check_term: term '{name}' does not accumulate 'a'; "
                          f"conserves_momentum needs an acceleration")
     terms = _terms(name, params, with_terms, kgc)
-    sim = evaluate(terms, case.bodies, tau=case.tau, registry=reg, plugin_manager=pm,
-                   **(config or {}))
     min_det = terms.get("kgc", {}).get("min_determinant", 0.7)
     expected = reference(case, case.pairs(gradient, min_det=min_det))
-    report = TermCheck(name, gradient, simulation=sim,
-                       fields=_fields(name, cls, sim, expected, rtol, atol, allow_zero))
+    for loop in PAIR_LOOPS:  # the last one's simulation is reported
+        extra = dict(config or {})
+        extra["neighbours"] = {**extra.get("neighbours", {}), "pairs": loop}
+        sim = evaluate(terms, case.bodies, tau=case.tau, registry=reg, plugin_manager=pm,
+                       **extra)
+        try:
+            fields = _fields(name, cls, sim, expected, rtol, atol, allow_zero)
+        except AssertionError as exc:
+            raise AssertionError(f"{exc} [neighbours.pairs: {loop}]") from None
+    report = TermCheck(name, gradient, simulation=sim, fields=fields)
     if "a" in cls.accumulates:
         report.momentum_residual, k = _momentum(sim)
         if conserves_momentum and not report.momentum_residual <= momentum_tol:
