@@ -150,13 +150,17 @@ def upper_list(start: np.ndarray, nbr: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def chunk_count(n: int) -> int:
-    """Chunks of rows of the half-pair drivers for n particles (a function of n only, so a
-    run's sums do not depend on its thread count)."""
-    return int(min(CHUNKS_MAX, max(1, n // CHUNK_ROWS)))
+    """Chunks of rows of the half-pair drivers for n particles: 8 (enough work to share for
+    up to 8 threads; more cost buffer rows), one per 8,192 rows in large runs, never fewer
+    than 256 rows each. A function of n only, so a run's sums do not depend on its thread
+    count. Measured: docs/performance.md, "The half-pair engine"."""
+    return int(max(1, min(n // CHUNK_ROWS, max(CHUNKS, n // CHUNK_ROWS_LARGE), CHUNKS_MAX)))
 
 
-CHUNK_ROWS = 2048
-CHUNKS_MAX = 16
+CHUNK_ROWS = 256          # the fewest rows in a chunk
+CHUNKS = 8                # chunks of a run of 2,048 to 65,536 particles
+CHUNK_ROWS_LARGE = 8192   # rows per chunk beyond that
+CHUNKS_MAX = 64
 
 
 def chunk_layout(start: np.ndarray, nbr: np.ndarray, nch: int) -> tuple[np.ndarray, np.ndarray]:
