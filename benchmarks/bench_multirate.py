@@ -21,8 +21,9 @@ import json
 import platform
 import statistics
 import sys
-import time
 from pathlib import Path
+
+from _timing import timed_steps
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,12 +40,7 @@ def measure(config: Path, integrator: str, dt: float, substeps: int, span: float
     sim.evaluate()
     step = cfg.step_dt()
     n = int(round(span / step))
-    for k in sim.timings:
-        sim.timings[k] = 0.0
-    t0 = time.perf_counter()
-    for _ in range(n):
-        sim.step(step)
-    wall = time.perf_counter() - t0
+    wall = timed_steps(sim, step, n)
     return {"integrator": integrator, "step": step, "steps": n, "wall_s": wall,
             "sim_per_wall": n * step / wall, "particles": sim.n,
             "whole_run_min": cfg.time.t_end / (n * step / wall) / 60.0,

@@ -21,8 +21,9 @@ import json
 import platform
 import statistics
 import sys
-import time
 from pathlib import Path
+
+from _timing import timed_steps
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ("rubber_rings.yaml", "elastic_gate.yaml", "dam_break.yaml")
@@ -45,12 +46,7 @@ def build(config: Path, mode: str, threads: int | None, extra: list[str]):
 
 
 def round_of(sim, dt: float, steps: int) -> dict:
-    for k in sim.timings:
-        sim.timings[k] = 0.0
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step(dt)
-    wall = time.perf_counter() - t0
+    wall = timed_steps(sim, dt, steps)
     return {"ms_per_step": 1e3 * wall / steps, "particle_steps_per_s": sim.n * steps / wall,
             "stages": {k: 1e3 * v / steps for k, v in sim.timings.items()
                        if k.startswith("pass:") or k == "solid substeps"}}

@@ -36,13 +36,13 @@ ROOT = HERE.parent
 
 
 def measure(steps: int, dx: float | None, threads: int | None, repeats: int,
-            config: Path = ROOT / "configs" / "rubber_rings.yaml") -> dict:
+            config: Path = ROOT / "configs" / "rubber_rings.yaml", extra=()) -> dict:
     import numba
 
     import hydrosph
     from hydrosph.simulation import Simulation
 
-    over = ([f"dx={dx}"] if dx else []) + ([f"threads={threads}"] if threads else [])
+    over = ([f"dx={dx}"] if dx else []) + ([f"threads={threads}"] if threads else []) + list(extra)
     cfg = hydrosph.load_config(config, overrides=over)
     t0 = time.perf_counter()
     sim = Simulation(cfg)
@@ -142,10 +142,12 @@ def main(argv=None) -> int:
     ap.add_argument("--handfused", action="store_true", help="compare with a hand-fused loop")
     ap.add_argument("--compare-pysph", action="store_true", help="also run PySPH's rings example")
     ap.add_argument("--pysph-steps", type=int, default=1500, help="steps of the PySPH run")
+    ap.add_argument("--set", dest="extra", action="append", default=[], metavar="KEY=VALUE",
+                    help="config override (repeatable), e.g. --set neighbours.pairs=gather")
     ap.add_argument("--json", action="store_true", help="print one JSON line")
     args = ap.parse_args(argv)
 
-    r = measure(args.steps, args.dx, args.threads, args.repeats, args.config)
+    r = measure(args.steps, args.dx, args.threads, args.repeats, args.config, args.extra)
     r["config"] = str(args.config)
     sim = r.pop("sim")
     if args.handfused:

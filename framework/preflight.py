@@ -423,16 +423,24 @@ def _nbytes(spec) -> int:
 def bytes_per_particle(config, registry) -> dict[str, int]:
     """Memory per particle [B]: every field of the catalogue (the store allocates them all)
     with the ids; the neighbour list (int64 per neighbour within (support + skin) h, twice
-    while it is rebuilt, and its per-particle arrays); the integrator's copies of the
-    integrated fields; the frame being written; the bodies as built."""
+    while it is rebuilt, and its per-particle arrays); the half-pair drivers' list and
+    buffers; the integrator's copies of the integrated fields; the frame being written; the
+    bodies as built."""
     cat = registry.fields
     kernel = registry.kernels[config.kernel.type].obj
     radius = (kernel.support + config.neighbours.skin) * config.kernel.h_factor  # in dx
     neighbours = math.pi * radius ** 2
     integrated = [cat[s.rate_of] for s in cat.specs.values()
                   if s.role == "accumulator" and s.rate_of in cat]
+    # the half-pair drivers: the list of the pairs j > i, and the chunks' buffers (a column
+    # per component a pair pass produces, at most every accumulator and derived field; 1.5
+    # rows per particle, a sorted run's layout: docs/performance.md)
+    produced = sum(s.ncomp for s in cat.specs.values() if s.role in ("accumulator", "derived"))
+    half = int(8 * neighbours / 2) + 8 + int(8 * 1.5 * produced) \
+        if config.neighbours.pairs == "half" else 0
     return {"fields": sum(_nbytes(s) for s in cat.specs.values()) + 16,
             "neighbours": int(2 * 8 * neighbours) + 6 * 8,
+            "half pairs": half,
             "integrator": sum(_nbytes(s) for s in integrated) + 16,
             "output frame": sum(_nbytes(cat[f]) for f in (*DEFAULT_OUTPUT, *config.output.fields)),
             "geometry": 33}

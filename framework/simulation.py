@@ -87,6 +87,8 @@ class Simulation:
         self.refresh_rows()
         if self.solid is not None:
             self.timings["solid substeps"] = 0.0
+        if compile:  # sorted by cell and listed from the start, not after the first rebuild
+            self.prepare_step()
         self.apply_constraints()  # the initial state obeys the bounds too
         self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 

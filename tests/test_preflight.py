@@ -90,6 +90,18 @@ def test_memory_per_particle_is_what_the_store_and_the_neighbour_list_take(reg):
     assert 0.6 * interior < sim.nl.mean_neighbours <= interior
 
 
+def test_the_half_pair_list_and_buffers_are_within_their_estimate(reg):
+    cfg = hydrosph.load_config(RINGS, overrides=["dx=0.002"])
+    sim = hydrosph.Simulation(cfg)
+    sim.evaluate()
+    half = sim.nl.hnbr.nbytes + sim.nl.hstart.nbytes + sum(
+        cp.buffer.nbytes for cp in sim.passes if cp.buffer is not None)
+    assert 0.3 * sim.n * bytes_per_particle(cfg, reg)["half pairs"] < half
+    assert half <= sim.n * bytes_per_particle(cfg, reg)["half pairs"]
+    gather = hydrosph.load_config(RINGS, overrides=["dx=0.002", "neighbours.pairs=gather"])
+    assert bytes_per_particle(gather, reg)["half pairs"] == 0
+
+
 def test_the_output_size_estimate_is_within_10_percent(tmp_path, reg):
     over = ["dx=0.002", "time.dt=5e-7", "time.t_end=5e-6", "output.every=1e-6",
             "output.fields=[L, grad_v]"]
