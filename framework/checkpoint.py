@@ -165,6 +165,7 @@ def restore(sim, ckpt: Checkpoint) -> dict:
     meta = ckpt.meta
     nl.builds = meta["nl_builds"]
     sim.t, sim.step_count, sim.rates_current = meta["t"], meta["step"], meta["rates_current"]
+    sim.sorted_once = sim.step_count > 0  # the run sorted its particles at its first step
     if meta.get("integrator") is not None:
         sim.integrator.restore_state(meta["integrator"])
     own = {k.split("__", 1)[1]: a for k, a in ckpt.arrays.items() if k.startswith("integrator__")}

@@ -306,19 +306,25 @@ def _store_row(src: _Src, spec: PassSpec, acc: dict[str, list[str]],
 
 # --------------------------------------------------------------------------- half pairs
 def half_driver(src: _Src, spec: PassSpec) -> None:
-    """Each pair (i, j > i) once: its contribution to i summed in locals, to j added to the
-    buffer of the chunk of rows being walked; then each row's sum over the chunks.
+    """Each pair (i, j > i) once, over the half list: its contribution to i summed in locals,
+    to j added to the buffer of the chunk of rows being walked; then each row's sum over the
+    chunks.
 
-    The rows are cut into chunks (``CB``: bounds, by pair count, fixed by the neighbour list
-    and not by the thread count); chunk c owns the buffer rows ``BO[c]:BO[c+1]`` of ``B``, one
-    per particle from its first row to the last neighbour it reaches. Only one thread writes
-    a chunk's buffer and the rows are summed over the chunks in increasing order, so the
-    result is race-free and the same for every run (and every thread count). The body of a
-    term that declares ``pair_symmetry = "gather"`` runs for every neighbour from row i's side
-    only, as in :func:`pair_driver`. The others run once from each side of the pair (the
-    second call is the gather form's call for row j, with x_ji = -x_ij and grad_j W_ji =
-    -grad_i W_ij: the same numbers to the bit), so the geometry and the kernel are evaluated
-    once per pair, and the sums differ from the gather form's only in their order."""
+    The rows are cut into chunks (``CB``: bounds of equal row counts, fixed by the particle
+    count, not by the list or the thread count); chunk c owns the buffer rows
+    ``BO[c]:BO[c+1]`` of ``B``, one per particle from its first row to the last neighbour it
+    reaches (:func:`hydrosph.neighbours.chunk_layout`). Only one thread writes a chunk's
+    buffer and the rows are summed over the chunks in increasing order, so the result is
+    race-free and the same for every run and every thread count.
+
+    A term that declares its pair symmetry (``pair_symmetry``, with its ``pair_weight``) under
+    a gradient that keeps it is called once per pair (:func:`_call_once`). Any other is called
+    from both sides (the second call is the gather form's call for row j, with x_ji = -x_ij
+    and grad_j W_ji = -grad_i W_ij: the same numbers to the bit). A term that declares
+    ``pair_symmetry = "gather"`` runs for every neighbour from row i's side only, as in
+    :func:`pair_driver`; the pass then walks the full list and skips j < i for the others.
+    The sums differ from the gather form's only in their order (and, for a declared symmetry,
+    in where the weight multiplies)."""
     p, plan = spec.pass_, spec.plan
     masked = any(spec.masks) or any(spec.rows)
     modes = [plan.gradient_of(t) for t in p.terms]

@@ -79,6 +79,7 @@ class Simulation:
         self.solid = SolidSubstep(self, ctx, compile) if SolidSubstep.wanted(self) else None
         self.diagnostics = Diagnostics(self.particles, self.dx)
         self.rates_current = False
+        self.sorted_once = False  # by cell, by prepare_step (a checkpoint's order counts as sorted)
         self.t = 0.0
         self.step_count = 0
         self.timings: dict[str, float] = {"neighbours": 0.0, "integrate": 0.0}
@@ -87,8 +88,6 @@ class Simulation:
         self.refresh_rows()
         if self.solid is not None:
             self.timings["solid substeps"] = 0.0
-        if compile:  # sorted by cell and listed from the start, not after the first rebuild
-            self.prepare_step()
         self.apply_constraints()  # the initial state obeys the bounds too
         self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 
@@ -143,10 +142,9 @@ class Simulation:
     def zero_clamped(self, rows) -> None:
         """Clamped particles (``rows``; None = none) get no acceleration and no drift."""
         if rows is not None:
-            A = self.store.arrays
             for name in self.accumulators:
                 if self.registry.fields[name].rate_of == "v" or name == "v_extra":
-                    A[name][rows] = 0.0
+                    self.store.arrays[name][rows] = 0.0
 
     def evaluate_solids(self) -> None:
         """The solids' own rates only (the multi-rate sub-step; :mod:`hydrosph.subcycle`)."""
@@ -160,9 +158,7 @@ class Simulation:
     def drift_velocity(self):
         """The velocity particles move with: v, plus ``v_extra`` when a term produces it."""
         A = self.store.arrays
-        if self.has_extra_drift:
-            return A["v"] + A["v_extra"]
-        return A["v"]
+        return A["v"] + A["v_extra"] if self.has_extra_drift else A["v"]
 
     def refresh_state(self) -> None:
         """Re-run the ``state`` and ``boundary`` stages (EOS, wall pressure, ...) on the current
@@ -179,13 +175,16 @@ class Simulation:
                 cp(self.store.f, self.nl, self.h, self.r2max)
 
     def prepare_step(self) -> None:
-        """At a step boundary: rebuild (and sort) the neighbour list when particles moved."""
-        x = self.store.arrays["x"]
-        if self.nl.needs_rebuild(x):
+        """At a step boundary: rebuild (and sort) the neighbour list when particles moved, and
+        at the first step (a list built before it, by an evaluation or frame 0's refresh, is
+        in the bodies' order: sorted only at the first rebuild, a run would step unsorted)."""
+        x, sort = self.store.arrays["x"], self.config.neighbours.sort
+        if self.nl.needs_rebuild(x) or (sort and not self.sorted_once):
             t0 = _time.perf_counter()
-            if self.config.neighbours.sort:
+            if sort:
                 self.store.reorder(self.nl.sort_permutation(x))
                 self.refresh_rows()
+                self.sorted_once = True
             self.nl.build(self.store.arrays["x"])
             self.timings["neighbours"] += _time.perf_counter() - t0
 
