@@ -83,7 +83,7 @@ def cmd_plan(args) -> int:
     print(f"{sim.n} particles in {len(sim.bodies)} bodies "
           f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
           f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")
-    print(sim.plan.explain(sim.integrated_names()))
+    print(sim.plan.explain(sim.integrated_names(), cfg.neighbours.pairs))
     _print_time(cfg, sim)
     diag = sim.diagnostics
     if diag.probe_names:

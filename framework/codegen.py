@@ -516,10 +516,8 @@ def _bind_weights(src: _Src, spec: PassSpec, side: str, ind: int) -> None:
 
 
 def _once(spec: PassSpec, k: int, modes) -> bool:
-    """Term k evaluated once per pair in a half pass: it declares its symmetry and its
-    gradient keeps it (plain, or the symmetric corrected one)."""
-    return (spec.pass_.terms[k].cls.pair_symmetry in ("symmetric", "antisymmetric")
-            and modes[k] in ("plain", "symmetric"))
+    """Term k evaluated once per pair in a half pass (:meth:`Plan.evaluated_once`)."""
+    return spec.plan.evaluated_once(spec.pass_.terms[k])
 
 
 def _half_reduce(src: _Src, spec: PassSpec, masked: bool, acc, own) -> None:

@@ -337,7 +337,7 @@ def _attributes(writer, version: str, dt_label: str) -> None:
     ds.hydrosph_commit = source_commit()
     ds.threads = _threads()
     ds.config = cfg.to_yaml()
-    ds.plan = sim.plan.explain(sim.integrated_names())
+    ds.plan = sim.plan.explain(sim.integrated_names(), cfg.neighbours.pairs)
     ds.terms = ", ".join(sim.plan.term_names)
     ds.dx = sim.dx
     ds.h = sim.h

@@ -74,9 +74,26 @@ class Plan:
         choice = getattr(t.params, "gradient", "default")
         return t.cls.gradient if choice == "default" else choice
 
-    def explain(self, integrated: list[tuple[str, str]] | None = None) -> str:
+    def evaluated_once(self, t: ActiveTerm) -> bool:
+        """A half-pair pass calls this pair term once per pair: it declares its symmetry and
+        its gradient keeps it (plain, or the symmetric corrected one); otherwise it is called
+        from both sides of the pair (or, declared "gather", from row i's side only)."""
+        return (t.cls.pair_symmetry in ("symmetric", "antisymmetric")
+                and self.gradient_of(t) in ("plain", "symmetric"))
+
+    def explain(self, integrated: list[tuple[str, str]] | None = None,
+                pairs: str | None = None) -> str:
+        """The plan in words; ``pairs`` (the config's ``neighbours.pairs``) adds how each pair
+        term is evaluated."""
         lines = [f"Plan: {len(self.terms)} terms in {len(self.passes)} passes "
                  f"({sum(p.kind == 'pair' for p in self.passes)} over the neighbour list)"]
+        if pairs == "half":
+            lines.append("  pairs: each pair once (neighbours.pairs: half); a term is called "
+                         "once per pair where it declares a symmetry its gradient keeps, else "
+                         "from both sides")
+        elif pairs == "gather":
+            lines.append("  pairs: each particle from its own neighbours, every pair twice "
+                         "(neighbours.pairs: gather)")
         if self.use_kgc:
             lines.append(f"  kernel gradient: KGC-corrected (Eq 15-16, matrix "
                          f"'{self.corrector}') for terms that use it")
@@ -89,12 +106,13 @@ class Plan:
                 eq = f" ({t.cls.equations})" if t.cls.equations else ""
                 via = f" [with {t.config_key}]" if t.config_key != t.name else ""
                 lines.append(f"     - {t.name}{eq}{via}: " + "; ".join(
-                    self._describe(t, p.kind, enabled)))
+                    self._describe(t, p.kind, enabled, pairs)))
         if integrated:
             lines.append("  integrated: " + ", ".join(f"{s} <- {r}" for s, r in integrated))
         return "\n".join(lines)
 
-    def _describe(self, t: ActiveTerm, kind: str, enabled: set[str]) -> list[str]:
+    def _describe(self, t: ActiveTerm, kind: str, enabled: set[str],
+                  pairs: str | None = None) -> list[str]:
         c = t.cls
         bits = [f"{verb} " + ", ".join(names) + tail for verb, names, tail in (
             ("reads", c.reads, ""), ("writes", c.writes, ""),
@@ -105,6 +123,12 @@ class Plan:
                 n + ("" if n in enabled else " (not enabled)") for n in c.reads_params))
         if kind == "pair" and self.gradient_of(t) != "plain":
             bits.append(f"{self.gradient_of(t)} gradient")
+        if kind == "pair" and pairs == "half":
+            bits.append(f"once per pair ({c.pair_symmetry})" if self.evaluated_once(t) else
+                        "from row i's side only (gather)" if c.pair_symmetry == "gather" else
+                        "from both sides of each pair" + (
+                            f" (the {self.gradient_of(t)} gradient breaks its symmetry)"
+                            if c.pair_symmetry != "mirror" else ""))
         if self.within:
             bits.append(f"on {self.within}" + (" and the pairs between them" if kind == "pair"
                                                else ""))

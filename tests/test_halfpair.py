@@ -15,7 +15,7 @@ from hydrosph.errors import PluginError
 from hydrosph.pluginmanager import build_registry, make_plugin_manager
 from hydrosph.simulation import Simulation
 from hydrosph.terms import PairTerm
-from hydrosph.testing import base_config, check_term, tiny_case
+from hydrosph.testing import base_config, check_term
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_multirate import MATERIALS, TERMS  # noqa: E402
@@ -26,7 +26,8 @@ FIELDS = ("x", "v", "rho", "tau", "a", "drho", "dtau", "grad_v", "L")
 
 @pytest.fixture
 def many_chunks(monkeypatch):
-    """Chunks of 16 rows (a tiny case has one chunk otherwise), so that the buffers overlap."""
+    """Chunks of at least 16 rows: the tiny case (196 particles) gets 8, whose buffers overlap,
+    instead of one."""
     monkeypatch.setattr(neighbours, "CHUNK_ROWS", 16)
 
 
@@ -80,6 +81,19 @@ def test_a_term_is_evaluated_once_only_where_its_gradient_keeps_the_symmetry():
     k = index["velocity_gradient"]
     assert cp.source.count(f"= _b{k}(i, j, xij, yij") == 1
     assert cp.source.count(f"= _b{k}(j, i, -xij, -yij") == 1
+
+
+def test_the_plan_says_how_each_pair_term_is_evaluated():
+    sim = water_on_rubber("half")
+    text = sim.plan.explain(pairs="half")
+    assert "pairs: each pair once (neighbours.pairs: half)" in text
+    line = {ln.split(":")[0].strip("- ").split(" (")[0]: ln for ln in text.splitlines()
+            if ln.strip().startswith("- ")}
+    assert "once per pair (antisymmetric)" in line["momentum"]
+    assert "from both sides of each pair;" in line["continuity"]
+    assert ("from both sides of each pair (the corrected gradient breaks its symmetry)"
+            in line["velocity_gradient"])
+    assert "once per pair" not in sim.plan.explain(pairs="gather")
 
 
 def test_unsorted_layout_covers_every_neighbour():
