@@ -108,7 +108,7 @@ def generate_pass_source(spec: PassSpec) -> tuple[str, dict]:
     (pair mask, row mask, row flag), ``jrow{k}`` (row j's flag, half pass), ``t{k}_{c}`` (body
     results), ``s{k}_{c}`` (own sums), ``u{k}_{c}`` (finish results); per field ``o_<name>``,
     ``a_<name>_<c>``; loop locals ``ii, kk, j, xij, yij, r2, r, w, dw, gx, gy, cx, cy, sx, sy,
-    hx, hy, kx, ky, gi, gj, n, nch, c, cc, q, col, base``. No per-term pattern may match a
+    hx, hy, kx, ky, gi, gj, n, nch, c, cr, cc, lo, q, col, base``. No per-term pattern may match a
     loop local (``r{k}`` once did: ``r2`` was both the third term's row flag and the squared
     distance).
     """
@@ -253,17 +253,17 @@ def _sum_names(spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str
 
 
 def half_columns(spec: PassSpec) -> list[str]:
-    """The columns of a half-pair driver's buffer: the local sums, accumulators first."""
+    """The local sums in one list, accumulators first: the zeroing order of every pair driver
+    and the columns of a half-pair driver's buffer."""
     acc, own = _sum_names(spec)
     return [v for names in acc.values() for v in names] + [v for k in own for v in own[k]]
 
 
 def _sum_locals(src: _Src, spec: PassSpec) -> tuple[dict[str, list[str]], dict[int, list[str]]]:
     """The local sums, zeroed."""
-    acc, own = _sum_names(spec)
-    for v in [*(v for names in acc.values() for v in names), *(v for k in own for v in own[k])]:
+    for v in half_columns(spec):
         src(2, f"{v} = 0.0")
-    return acc, own
+    return _sum_names(spec)
 
 
 def _neighbour_loop(src: _Src, spec: PassSpec, modes: list[str], masked: bool,
@@ -391,7 +391,7 @@ def _half_row(src: _Src, spec: PassSpec, modes, masked):
     for v in jcols:
         src(ind, f"j_{v} = 0.0")
     for k in half:
-        if _once(spec, k, modes):
+        if spec.plan.evaluated_once(p.terms[k]):
             _call_once(src, spec, k, modes, own, acc, ind)
         else:
             _call(src, spec, k, modes, "i", own, acc, ind)
@@ -495,7 +495,7 @@ def pair_weights(spec: PassSpec) -> list[str]:
     """The distinct ``pair_weight`` declarations of the pass's terms (``wt{n}_i``/``_j``)."""
     out: list[str] = []
     for t in spec.pass_.terms:
-        wgt = getattr(t.cls, "pair_weight", None)
+        wgt = t.cls.pair_weight
         if wgt and wgt not in out:
             out.append(wgt)
     return out
@@ -503,7 +503,7 @@ def pair_weights(spec: PassSpec) -> list[str]:
 
 def _weight_local(spec: PassSpec, k: int, side: str) -> str:
     """``"wt{n}_<side> * "`` for a weighted term k, else ''."""
-    wgt = getattr(spec.pass_.terms[k].cls, "pair_weight", None)
+    wgt = spec.pass_.terms[k].cls.pair_weight
     return f"wt{pair_weights(spec).index(wgt)}_{side} * " if wgt else ""
 
 
@@ -515,30 +515,32 @@ def _bind_weights(src: _Src, spec: PassSpec, side: str, ind: int) -> None:
         src(ind, f"wt{n}_{side} = {expr}")
 
 
-def _once(spec: PassSpec, k: int, modes) -> bool:
-    """Term k evaluated once per pair in a half pass (:meth:`Plan.evaluated_once`)."""
-    return spec.plan.evaluated_once(spec.pass_.terms[k])
-
-
 def _half_reduce(src: _Src, spec: PassSpec, masked: bool, acc, own) -> None:
     """Each row: its sums over the chunks' buffers (in chunk order), stored as the gather
-    driver stores them."""
+    driver stores them. Only chunk cr itself and the chunks before it whose buffer reaches
+    its first row (``lo`` on) can hold sums of a row of chunk cr."""
     cols = half_columns(spec)
-    src(1, "for i in prange(n):")
+    src(1, "for cr in prange(nch):  # cr: the first loop's c may not be reused")
+    src(2, "lo = 0")  # not `lo = cr`: numba refuses a copy of the prange index that changes
+    src(2, "while lo < cr and CB[lo] + BO[lo + 1] - BO[lo] <= CB[cr]:")
+    src(3, "lo += 1")
+    _constants(src, spec)
+    src(2, "for i in range(CB[cr], CB[cr + 1]):")
+    src.indent = 1  # the row's code one level deeper than in pair_driver
     if masked:
         src(2, "gi = g[i]")
-    _constants(src, spec)
     for k in range(len(spec.pass_.terms)):
         if spec.rows[k]:
             src(2, f"row{k} = rm{k}[gi] != 0")
     for v in cols:
         src(2, f"{v} = 0.0")
-    src(2, "for cc in range(nch):")
+    src(2, "for cc in range(lo, cr + 1):")
     src(3, "q = BO[cc] - CB[cc] + i")
-    src(3, "if CB[cc] <= i and q < BO[cc + 1]:")
+    src(3, "if q < BO[cc + 1]:")
     for col, v in enumerate(cols):
         src(4, f"{v} += B[q, {col}]")
     _store_row(src, spec, acc, own)
+    src.indent = 0
 
 
 # --------------------------------------------------------------------------- loading
