@@ -32,20 +32,77 @@ _os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 if "NUMBA_THREADING_LAYER" not in _os.environ:
     _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from .config import load_config  # noqa: E402
-from .errors import (ConfigError, HydrosphError, InputError, PlanError, PluginError,  # noqa: E402
-                     ResourceError, RunError, RunInterrupted)
-from .kinds import Case, Integrator, Kernel, Material  # noqa: E402
-from .params import Params  # noqa: E402
-from .particles import Body, BodyEstimate, CaseEstimate, CaseGeometry, ProbeRef  # noqa: E402
-from .pluginmanager import hookimpl  # noqa: E402
-from .output import open_run  # noqa: E402
-from .runner import run  # noqa: E402
-from .simulation import Simulation  # noqa: E402
+#: the wings of the framework and their modules. Before the wings a module lived at the top
+#: (``hydrosph.simulation``): those paths keep working, as aliases of the same module objects.
+WINGS = {
+    "engine": ("scheduler", "codegen", "passes", "neighbours", "schedule", "subcycle", "jit"),
+    "runs": ("runner", "simulation", "bodies", "selection", "particles", "checkpoint",
+             "runfiles", "runstatus", "output", "preflight", "diagnostics", "progress"),
+    "results": ("validation", "snapshots", "export", "postprocess", "references"),
+    "studies": ("study", "studyrun", "studyresult", "convergence"),
+}
+_MOVED = {f"{__name__}.{m}": f"{__name__}.{w}.{m}" for w, ms in WINGS.items() for m in ms}
 
-__all__ = [
-    "Body", "BodyEstimate", "Case", "CaseEstimate", "CaseGeometry", "ConfigError",
-    "HydrosphError", "InputError", "Integrator", "Kernel", "Material", "Params", "PlanError",
-    "PluginError", "ProbeRef", "ResourceError", "RunError", "RunInterrupted", "Simulation",
-    "hookimpl", "load_config", "open_run", "run", "__version__",
-]
+
+class _ModuleAlias:
+    """``import hydrosph.simulation`` gives ``hydrosph.runs.simulation`` (the same module)."""
+
+    @staticmethod
+    def find_spec(fullname, path=None, target=None):
+        if fullname not in _MOVED:
+            return None
+        import importlib.util
+
+        return importlib.util.spec_from_loader(fullname, _ModuleAlias)
+
+    @staticmethod
+    def create_module(spec):
+        import importlib
+
+        module = importlib.import_module(_MOVED[spec.name])
+        spec.loader_state = module.__spec__  # importlib sets the alias's spec on the module:
+        return module
+
+    @staticmethod
+    def exec_module(module):
+        module.__spec__ = module.__spec__.loader_state  # the module keeps its own
+
+
+if not any(f is _ModuleAlias for f in _sys.meta_path):
+    _sys.meta_path.append(_ModuleAlias)
+
+#: the package's own names (``hydrosph.run``, ``hydrosph.Simulation``, ...), imported when
+#: first used, so that ``import hydrosph`` (and the command line's first line) is quick
+_EXPORTS = {
+    "load_config": ".config",
+    **dict.fromkeys(("ConfigError", "HydrosphError", "InputError", "PlanError", "PluginError",
+                     "ResourceError", "RunError", "RunInterrupted"), ".errors"),
+    **dict.fromkeys(("Case", "Integrator", "Kernel", "Material"), ".kinds"),
+    "Params": ".params",
+    **dict.fromkeys(("Body", "BodyEstimate", "CaseEstimate", "CaseGeometry", "ProbeRef"),
+                    ".runs.particles"),
+    "hookimpl": ".pluginmanager",
+    "open_run": ".runs.output",
+    "run": ".runs.runner",
+    "Simulation": ".runs.simulation",
+}
+
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        import importlib
+
+        value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+        globals()[name] = value
+        return value
+    if f"{__name__}.{name}" in _MOVED:  # hydrosph.simulation without importing it first
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -37,7 +37,7 @@ def _safety(args) -> dict:
 def cmd_validate(args) -> int:
     """Check the config, the plan and the estimate without building a particle."""
     cfg = _load(args)
-    from .preflight import preflight
+    from .runs.preflight import preflight
 
     est = preflight(cfg, _registry()[1], **_safety(args))
     print(f"{args.config}: valid ({len(est.plan.terms)} terms in the plan, {est.n:,} "
@@ -73,8 +73,8 @@ def _print_time(cfg, sim) -> None:
 
 def cmd_plan(args) -> int:
     cfg = _load(args)
-    from .preflight import preflight
-    from .simulation import Simulation
+    from .runs.preflight import preflight
+    from .runs.simulation import Simulation
 
     pm, reg = _registry()
     preflight(cfg, reg, **_safety(args))
@@ -99,7 +99,7 @@ def cmd_plan(args) -> int:
 
 def cmd_compare(args) -> int:
     from .errors import InputError
-    from .validation import compare, interface_table, plot, resolution_note
+    from .results.validation import compare, interface_table, plot, resolution_note
 
     runs = [Path(r) for r in args.run]
     for run in runs:
@@ -148,7 +148,7 @@ def cmd_compare(args) -> int:
 
 def cmd_run(args) -> int:
     cfg = _load(args)
-    from .runner import run
+    from .runs.runner import run
 
     pm, reg = _registry()
     if args.output is not None and (not args.output.strip() or args.output.endswith(os.sep)):
@@ -192,7 +192,7 @@ def cmd_plugins(args) -> int:
 
 def cmd_schema(args) -> int:
     from .config import make_config_model
-    from .study import StudySpec
+    from .studies.study import StudySpec
 
     model = StudySpec if args.study else make_config_model(_registry()[1])
     print(json.dumps(model.model_json_schema(), indent=2))
@@ -200,7 +200,7 @@ def cmd_schema(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from .study import load_study
+    from .studies.study import load_study
 
     pm, reg = _registry()
     study = load_study(args.study, sets=args.set, registry=reg)
@@ -208,7 +208,7 @@ def cmd_study(args) -> int:
         return _dry_run(study, reg)
     import signal
 
-    from .studyrun import STOP, run_study
+    from .studies.studyrun import STOP, run_study
 
     def stop(signum, frame):  # Ctrl-C, SIGTERM and SIGHUP stop a study alike
         STOP.set()            # seen by the study's watch loop even if dask swallows the raise
@@ -223,7 +223,7 @@ def cmd_study(args) -> int:
                                 plot=args.plot, progress=not args.quiet, registry=reg)
     except KeyboardInterrupt:
         return 130
-    from .studyresult import METRICS_CSV, METRICS_MD, STUDY_FILE
+    from .studies.studyresult import METRICS_CSV, METRICS_MD, STUDY_FILE
 
     failed = [r for r in records if r.status != "completed"]
     out = Path(args.output)
@@ -238,7 +238,7 @@ def cmd_study(args) -> int:
 
 def _dry_run(study, reg) -> int:
     """The variants, their overrides and plans, nothing run."""
-    from .scheduler import build_plan
+    from .engine.scheduler import build_plan
 
     print(f"study {study.path}: {len(study.variants)} variants of {study.base}"
           + (f" (every variant: {' '.join(study.common)})" if study.common else ""))
@@ -255,8 +255,8 @@ def _dry_run(study, reg) -> int:
 
 
 def cmd_export(args) -> int:
-    from .export import export_vtk
-    from .postprocess import progress_printer
+    from .results.export import export_vtk
+    from .results.postprocess import progress_printer
 
     res = export_vtk(args.run, args.vtk, every=args.every, overwrite=args.overwrite,
                      progress=None if args.quiet else progress_printer("export"))
@@ -286,13 +286,13 @@ def _check_plot_args(args) -> None:
 
 
 def cmd_plot(args) -> int:
-    from .snapshots import animate, snapshots
+    from .results.snapshots import animate, snapshots
 
     _check_plot_args(args)
     common = dict(field=args.field, fluid=args.fluid, vrange=args.range,
                   overwrite=args.overwrite, box=args.extent)
     if args.animate:
-        from .postprocess import progress_printer
+        from .results.postprocess import progress_printer
 
         files = [animate(args.run, args.output, fmt=args.animate, fps=args.fps,
                          dpi=args.dpi or 100, **common,
@@ -306,7 +306,7 @@ def cmd_plot(args) -> int:
 
 
 def cmd_status(args) -> int:
-    from .runstatus import format_status, run_status
+    from .runs.runstatus import format_status, run_status
 
     info = run_status(args.run)
     print(json.dumps(info, indent=1) if args.json else format_status(info))
@@ -449,7 +449,7 @@ def _stop_before_loop(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     import signal
 
-    from .runner import StopRequest
+    from .runs.runner import StopRequest
 
     parser = build_parser()
     args = parser.parse_args(argv)

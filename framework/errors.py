@@ -28,7 +28,7 @@ class InputError(HydrosphError):
 
 class ResourceError(HydrosphError):
     """The run would need more memory, disk or time steps than there are; the message gives the
-    estimate (:func:`hydrosph.preflight.preflight`) and the field to change."""
+    estimate (:func:`hydrosph.runs.preflight.preflight`) and the field to change."""
 
 
 class RunError(Exception):

@@ -64,7 +64,7 @@ def hydrosph_register_integrators(registry):
 def hydrosph_run_start(simulation):
     """Called once after set-up, before the first step.
 
-    :param simulation: the :class:`hydrosph.simulation.Simulation` (particles, plan, config).
+    :param simulation: the :class:`hydrosph.runs.simulation.Simulation` (particles, plan, config).
     """
 
 
@@ -72,7 +72,7 @@ def hydrosph_run_start(simulation):
 def hydrosph_step_end(simulation, step, time):
     """Called after every completed time step. Keep it cheap: it runs 10^5 times.
 
-    :param simulation: the running :class:`hydrosph.simulation.Simulation`.
+    :param simulation: the running :class:`hydrosph.runs.simulation.Simulation`.
     :param step: number of completed steps.
     :param time: simulated time after the step [s].
     """

@@ -66,12 +66,12 @@ class Case:
     Optionally ``estimate(params, dx) -> hydrosph.CaseEstimate``: the bodies ``build`` would
     make (name, material, particle count, the fewest particles across) and the largest initial
     speed, in closed form, without building anything; the preflight
-    (:func:`hydrosph.preflight.preflight`) and ``hydrosph validate`` use it to refuse a run
+    (:func:`hydrosph.runs.preflight.preflight`) and ``hydrosph validate`` use it to refuse a run
     that cannot fit in memory or resolve a body before a single particle is made. A case
     without it (or whose ``estimate`` returns None) is built to be counted.
-    Optionally the data ``hydrosph compare`` checks a run against (:mod:`hydrosph.references`):
-    ``reference_curves`` (:class:`~hydrosph.references.ReferenceCurve`), ``reference_targets``
-    (:class:`~hydrosph.references.Targets`) and ``reference_folder`` (default: ``reference/``
+    Optionally the data ``hydrosph compare`` checks a run against (:mod:`hydrosph.results.references`):
+    ``reference_curves`` (:class:`~hydrosph.results.references.ReferenceCurve`), ``reference_targets``
+    (:class:`~hydrosph.results.references.Targets`) and ``reference_folder`` (default: ``reference/``
     next to the case's module)."""
 
     type: ClassVar[str] = ""
@@ -99,7 +99,7 @@ class Integrator:
     state).
 
     ``subcycles_solids = True`` declares that it sub-cycles the elastic solids: the simulation then
-    builds the solids' sub-plan (``sim.solid``: :class:`hydrosph.subcycle.SolidSubstep`,
+    builds the solids' sub-plan (``sim.solid``: :class:`hydrosph.engine.subcycle.SolidSubstep`,
     ``sim.solid_substeps(dt)``), takes the loop's step from the other particles' CFL limit
     and steps at ``time.dt`` (a single-rate integrator steps at ``time.dt /
     time.solid_substeps``). State an integrator keeps between steps goes into checkpoints

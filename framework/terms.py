@@ -146,7 +146,7 @@ class Term:
     def initial_state(cls, params: TermParams, init) -> None:
         """Adjust the initial state once at set-up, before the particle masses are computed
         (gravity: the hydrostatic density of bodies with a free surface). ``init`` is a
-        :class:`hydrosph.bodies.InitialState`. The default does nothing."""
+        :class:`hydrosph.runs.bodies.InitialState`. The default does nothing."""
 
     @classmethod
     def kind(cls) -> str:

@@ -1,9 +1,16 @@
 """House rules of the engine (issue 10), checked on the source so they cannot erode unnoticed:
 no import cycle between framework modules, no function over 60 lines, no class over 200
-(docstrings not counted)."""
+(docstrings not counted); the wings of the framework (issue 20) and the layers they keep; every
+import path the docs name works."""
 
 import ast
+import importlib
+import re
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 import hydrosph
 
@@ -78,3 +85,112 @@ def test_the_rules_see_a_real_cycle(tmp_path):
     b = ast.parse("def f():\n    from .a import y\n")
     assert imports("hydrosph.a", a, False) >= {"hydrosph.b"}
     assert imports("hydrosph.b", b, False) >= {"hydrosph.a"}
+
+
+# --------------------------------------------------------------------------- the wings
+#: the plugin contract at the top level; each wing imports only the layers before it. The
+#: package's __init__ (the Python API), __main__ and the command line are the front door and
+#: may import anything; hydrosph.testing, shipped for plugin authors, sits beside them.
+LAYERS = ("contract", "engine", "runs", "results", "studies")
+CONTRACT = {"hookspecs", "pluginmanager", "registry", "terms", "kinds", "params", "fields",
+            "errors", "config"}
+FRONT = {"hydrosph", "hydrosph.__main__", "hydrosph.cli"}
+
+
+def _layer(name: str) -> str | None:
+    parts = name.split(".")[1:]
+    if not parts or name in FRONT or parts[0] == "testing":
+        return None
+    return parts[0] if parts[0] in hydrosph.WINGS else "contract"
+
+
+def test_the_framework_folder_shows_its_wings():
+    top = {p.stem for p in FRAMEWORK.glob("*.py")} - {"__init__", "__main__", "cli"}
+    assert top == CONTRACT, f"top-level modules beside the contract: {sorted(top - CONTRACT)}"
+    for wing, members in hydrosph.WINGS.items():
+        on_disk = {p.stem for p in (FRAMEWORK / wing).glob("*.py")} - {"__init__"}
+        assert on_disk == set(members), (wing, sorted(on_disk ^ set(members)))
+
+
+def test_each_wing_imports_only_the_layers_before_it():
+    mods = {name: (path, tree) for name, path, tree in modules()}
+    upward = []
+    for name, (path, tree) in mods.items():
+        mine = _layer(name)
+        if mine is None:
+            continue
+        for dep in imports(name, tree, path.name == "__init__.py", mods):
+            theirs = _layer(dep) if dep in mods else None
+            if dep == "hydrosph" or theirs is None:
+                if dep != "hydrosph" and dep in mods:
+                    upward.append(f"{name} -> {dep} (the front door)")
+                continue
+            if LAYERS.index(theirs) > LAYERS.index(mine):
+                upward.append(f"{name} ({mine}) -> {dep} ({theirs})")
+    assert not upward, "imports against the layers:\n" + "\n".join(sorted(upward))
+
+
+def test_the_layer_rule_sees_an_upward_import():
+    tree = ast.parse("from ..runs.simulation import Simulation\n")
+    deps = imports("hydrosph.engine.passes", tree, False, {"hydrosph.runs.simulation"})
+    assert deps == {"hydrosph.runs.simulation"}
+    assert LAYERS.index(_layer("hydrosph.runs.simulation")) > LAYERS.index(
+        _layer("hydrosph.engine.passes"))
+
+
+def _documented_paths() -> set[str]:
+    """Every ``hydrosph.x.y`` a doc, the README, a plugin or a docs/benchmarks script names
+    (imports, prose, code blocks), file names (``hydrosph.lock``) aside."""
+    root = Path(__file__).resolve().parents[1]
+    files = [root / "README.md", *(root / "docs").rglob("*.md"), *(root / "docs").rglob("*.py"),
+             *(root / "benchmarks").glob("*.py"), *(root / "plugins").rglob("*.py"),
+             *(root / "tests" / "sample_plugin").rglob("*.py")]
+    texts = [p.read_text() for p in files]
+    found = set()
+    for text in texts:
+        found |= set(re.findall(r"(?<![\w/.])hydrosph(?:\.[a-z_]\w*)+"
+                                r"(?![\w.]*\.(?:py|yaml|nc|md|png)\b)", text))
+    return {f for f in found if "__main__" not in f}
+
+
+def test_every_documented_import_path_works():
+    broken = []
+    for path in sorted(_documented_paths()):
+        head, parts = path, []
+        while True:  # a module, or a module's attribute (hydrosph.testing.check_term)
+            try:
+                obj = importlib.import_module(head)
+                break
+            except ModuleNotFoundError:
+                head, _, last = head.rpartition(".")
+                parts.insert(0, last)
+                if head == "":
+                    obj = None
+                    break
+        for attr in parts:
+            obj = getattr(obj, attr, None)
+        if obj is None:
+            broken.append(path)
+    assert len(_documented_paths()) > 60
+    assert not broken, f"documented but not importable: {broken}"
+
+
+@pytest.mark.parametrize("old, new", [("hydrosph.simulation", "hydrosph.runs.simulation"),
+                                      ("hydrosph.jit", "hydrosph.engine.jit"),
+                                      ("hydrosph.particles", "hydrosph.runs.particles"),
+                                      ("hydrosph.references", "hydrosph.results.references"),
+                                      ("hydrosph.studyresult", "hydrosph.studies.studyresult")])
+def test_an_old_path_is_the_same_module(old, new):
+    """Aliases, not copies: a class imported both ways is one class, and the module keeps its
+    own name (what pickle, numba's cache and tracebacks see)."""
+    assert importlib.import_module(old) is importlib.import_module(new)
+    assert importlib.import_module(old).__spec__.name == new
+
+
+def test_import_hydrosph_is_light():
+    """The command line's first line comes before numba, xarray or netCDF4 are imported."""
+    code = ("import sys, hydrosph, hydrosph.cli; "
+            "print(sorted(m for m in ('numba', 'xarray', 'netCDF4', 'pydantic', 'dask') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

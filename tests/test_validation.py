@@ -81,7 +81,7 @@ def test_validation_knows_no_case_file_or_probe_names():
         for curve in getattr(entry.obj, "reference_curves", ()):
             names |= {curve.file, curve.probe}
     for module in ("validation.py", "references.py"):
-        text = (ROOT / "framework" / module).read_text()
+        text = (ROOT / "framework" / "results" / module).read_text()
         assert not [n for n in names if n in text], module
 
 

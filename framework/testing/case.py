@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..particles import Body
+from ..runs.particles import Body
 from . import naive
 
 #: Particle spacing of the tiny case and of :func:`base_config` [m].
@@ -205,7 +205,7 @@ def evaluate(terms: dict, bodies, tau=None, registry=None, plugin_manager=None, 
         Read results with ``sim.store.by_id(name)`` (particle-id order).
     """
     from ..config import load_config
-    from ..simulation import Simulation
+    from ..runs.simulation import Simulation
 
     cfg = load_config(base_config(terms, **extra), registry=registry)
     sim = Simulation(cfg, bodies=bodies, registry=registry, plugin_manager=plugin_manager)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError, RunError
-from .fields import FLUID
+from ..errors import InputError, RunError
+from ..fields import FLUID
 from .particles import ProbeRef
 
 
@@ -14,7 +14,7 @@ class Diagnostics:
 
     Parameters
     ----------
-    particles : the :class:`hydrosph.bodies.Particles` of the run (store and bodies).
+    particles : the :class:`hydrosph.runs.bodies.Particles` of the run (store and bodies).
     dx : the particle spacing [m] (the gauges' column tolerance).
     """
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, InputError
+from ..errors import ConfigError, InputError
 
 FORMAT = 1
 #: config fields a resumed run may change: a longer run, another thread count (the gather-form
@@ -44,7 +44,7 @@ class Checkpoint:
 def fingerprint(sim) -> str:
     """Hash of what decides the numbers of a step: the generated passes and the plugins'
     source files (a changed plugin gives different results, so a resume is refused)."""
-    from .codegen import _file_hash
+    from ..engine.codegen import _file_hash
 
     h = hashlib.sha1()
     for cp in (*sim.passes, *sim.after_step):

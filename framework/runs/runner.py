@@ -1,5 +1,5 @@
 """A run, top to bottom: :func:`run` checks what the output path holds, takes the run's lock,
-sets up a :class:`~hydrosph.simulation.Simulation` (restored from its checkpoint when the run
+sets up a :class:`~hydrosph.runs.simulation.Simulation` (restored from its checkpoint when the run
 resumes), opens the output, and hands both to the :class:`TimeLoop`, which steps, writes frames,
 probe samples and checkpoints, reports progress, calls the observer hooks and stops cleanly on
 SIGTERM, SIGHUP or SIGINT; then the results are returned as an ``xarray.Dataset``. This is the
@@ -19,14 +19,14 @@ from pathlib import Path
 
 from . import checkpoint as ckpt
 from .diagnostics import check_finite, check_speed
-from .errors import InputError, RunError, RunInterrupted
+from ..errors import InputError, RunError, RunInterrupted
 from .output import OutputWriter, frame_bytes
 from .particles import Body
-from .pluginmanager import plugin_name
+from ..pluginmanager import plugin_name
 from .preflight import preflight
 from .progress import Progress
 from .runfiles import RunFiles, RunLock, check_space, check_start, copy_frames, write_error
-from .schedule import Schedule
+from ..engine.schedule import Schedule
 from .simulation import Simulation
 
 #: probe samples are flushed to the file at least this often [s of wall time], so that a
@@ -54,7 +54,7 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     resume : continue the run in ``out.partial`` (or extend a completed ``out`` to a later
         ``time.t_end``) from its last checkpoint; the result is bit-identical to a run that
         was never interrupted.
-    unsafe_dt, unsafe_dx, memory_budget : passed to :func:`hydrosph.preflight.preflight`, which
+    unsafe_dt, unsafe_dx, memory_budget : passed to :func:`hydrosph.runs.preflight.preflight`, which
         checks everything before any particle is built: a fixed dt above the stability limit
         and a body under 3 particles across are refused unless allowed here; the memory budget
         (bytes, or e.g. ``"8G"``) defaults to the memory available.
@@ -63,11 +63,11 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     and checkpoint of that moment are written; continue with ``resume=True``).
     """
     if registry is None:
-        from .pluginmanager import default_registry
+        from ..pluginmanager import default_registry
 
         plugin_manager, registry = default_registry()
     if not hasattr(config, "enabled_terms"):
-        from .config import load_config
+        from ..config import load_config
 
         config = load_config(config, registry=registry)
     _check_flags(overwrite=overwrite, resume=resume, unsafe_dt=unsafe_dt, unsafe_dx=unsafe_dx)
@@ -134,7 +134,7 @@ def _open_output(files: RunFiles, sim, source: Path | None, state: dict | None,
     """A new output; or, resuming, the stopped run's ``OUT.partial`` continued in place (it
     has room for the frames to come), else a longer copy of the earlier output (an
     extension to a later t_end)."""
-    from . import __version__
+    from .. import __version__
 
     if source == files.partial and _room(source) >= tuple(capacity):
         return OutputWriter.reopen(files.out, sim, state["nframe"], state["nprobe"])

@@ -3,7 +3,7 @@ error; tables and plots; interface diagnostics from the saved frames.
 
 Used by ``hydrosph compare RUN.nc`` and the validation docs. The case of a run (``case.type`` of
 its stored config) is looked up in the plugin registry; its class declares the reference curves
-and targets (:mod:`hydrosph.references`), and its reference files ship with it as package data
+and targets (:mod:`hydrosph.results.references`), and its reference files ship with it as package data
 (``--reference DIR`` or ``$HYDROSPH_REFERENCE`` read them from another folder). This module knows
 no case, file, probe or material name.
 """
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .pluginmanager import registry_or_default
+from ..errors import InputError
+from ..pluginmanager import registry_or_default
 from .references import COMPONENTS, Series, curves_of, load, targets_of
 
 __all__ = ["Series", "case_class", "case_type", "compare", "interface", "interface_table",
@@ -218,7 +218,7 @@ def _nearest(a: np.ndarray, b: np.ndarray, chunk: int = 2048) -> np.ndarray:
 def _neighbour_rows(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every (i, j) of points closer than ``radius`` from the cell-list search, both ways, grouped
     by i: (i, j, neighbour count of each point)."""
-    from .neighbours import NeighbourList
+    from ..engine.neighbours import NeighbourList
 
     nl = NeighbourList(radius, 0.0)
     nl.build(np.ascontiguousarray(x))

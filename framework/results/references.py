@@ -10,7 +10,7 @@ A case class declares, as class attributes (all optional)::
 The CSV files are read as they are (one header row, one point per row), never re-typed. The
 framework knows no case, file, probe or column name: everything comes from the declarations, so
 a third-party case brings its own references in its own package. ``hydrosph compare`` and
-:mod:`hydrosph.validation` use this module.
+:mod:`hydrosph.results.validation` use this module.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, PluginError
+from ..errors import InputError, PluginError
 
 #: the displacement components a curve may compare, and their column in ``probe_displacement``
 COMPONENTS = {"dx": 0, "dy": 1}
@@ -56,7 +56,7 @@ class Targets:
         return any(v is not None for v in (self.peak, self.t_peak, self.onset))
 
     def met(self, m: Mapping[str, float]) -> bool:
-        """Whether the metrics ``m`` of :func:`hydrosph.validation.metrics` meet every target."""
+        """Whether the metrics ``m`` of :func:`hydrosph.results.validation.metrics` meet every target."""
         checks = ((self.peak, m["peak_error"]), (self.t_peak, m["t_peak_error"]),
                   (self.onset, m["onset"] - m["ref_onset"]))
         return all(abs(err) <= tol for tol, err in checks if tol is not None)

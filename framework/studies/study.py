@@ -28,10 +28,10 @@ from typing import Any
 import yaml
 from pydantic import Field, ValidationError, field_validator
 
-from .checkpoint import value_at
-from .config import format_validation_error, load_config, read_yaml
-from .errors import ConfigError, HydrosphError
-from .params import Params
+from ..runs.checkpoint import value_at
+from ..config import format_validation_error, load_config, read_yaml
+from ..errors import ConfigError, HydrosphError
+from ..params import Params
 
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$")
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError, InputError
-from .fields import PHASES
-from .kinds import material_properties, material_speeds
+from ..errors import ConfigError, InputError
+from ..fields import PHASES
+from ..kinds import material_properties, material_speeds
 from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
 
 

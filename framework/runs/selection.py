@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
-from .fields import PHASES
+from ..errors import ConfigError
+from ..fields import PHASES
 
 
 class Selection:

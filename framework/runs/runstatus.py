@@ -1,6 +1,6 @@
 """Where a run is: ``hydrosph status OUT[.partial]``.
 
-Reads the output with :func:`hydrosph.output.open_run` (so a running, interrupted or failed
+Reads the output with :func:`hydrosph.runs.output.open_run` (so a running, interrupted or failed
 run's ``OUT.partial`` works as well as a finished ``OUT``, and only completely written frames
 and probe samples count) and reports the ``status`` attribute, the simulated time of the last
 frame against ``time.t_end`` of the stored config, the frames and probe samples written, the

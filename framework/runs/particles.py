@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
-from .fields import FieldCatalogue
+from ..errors import InputError
+from ..fields import FieldCatalogue
 
 
 @dataclass

@@ -1,11 +1,11 @@
 """The combined result of a study: the outputs of its variants as one labeled dataset.
 
-:func:`combine` reads each variant's output (:func:`hydrosph.output.open_run`, so the
+:func:`combine` reads each variant's output (:func:`hydrosph.runs.output.open_run`, so the
 ``<name>.nc.partial`` of a failed or interrupted variant counts with what it wrote), computes the
-metrics of ``hydrosph compare`` on it (:func:`hydrosph.validation.compare` for a case that
-declares reference curves, :func:`hydrosph.validation.interface` for every run), puts the probe
+metrics of ``hydrosph compare`` on it (:func:`hydrosph.results.validation.compare` for a case that
+declares reference curves, :func:`hydrosph.results.validation.interface` for every run), puts the probe
 and gauge samples of every variant on one common time axis, adds the grid convergence of every
-scalar metric (:func:`hydrosph.convergence.convergence`) and writes ``DIR/study.nc``,
+scalar metric (:func:`hydrosph.studies.convergence.convergence`) and writes ``DIR/study.nc``,
 ``DIR/metrics.md``, ``DIR/metrics.csv`` and, with ``plot=True``, one overlay figure per probe
 component and gauge in ``DIR/plots/``. A broken variant (no file, a half-written file, a metric
 that cannot be computed) gets NaN where its numbers are missing and a note saying why; it never
@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from .convergence import FLAGS, convergence, convergence_table, fmt
-from .errors import InputError
-from .pluginmanager import registry_or_default
-from .runfiles import RunFiles
+from ..errors import InputError
+from ..pluginmanager import registry_or_default
+from ..runs.runfiles import RunFiles
 
 __all__ = ["COMPARE_METRICS", "INTERFACE_METRICS", "METRICS_CSV", "METRICS_MD", "PLOT_DIR",
            "REFERENCE_VALUES", "STUDY_FILE", "VariantData", "VariantRecord", "combine",
@@ -36,7 +36,7 @@ __all__ = ["COMPARE_METRICS", "INTERFACE_METRICS", "METRICS_CSV", "METRICS_MD", 
 
 STUDY_FILE, METRICS_MD, METRICS_CSV, PLOT_DIR = "study.nc", "metrics.md", "metrics.csv", "plots"
 
-#: the metrics of :func:`hydrosph.validation.metrics` kept per (variant, reference): units, name
+#: the metrics of :func:`hydrosph.results.validation.metrics` kept per (variant, reference): units, name
 COMPARE_METRICS = {
     "peak": ("m", "largest value of the probe's displacement component over the reference's "
                   "time span"),
@@ -48,14 +48,14 @@ COMPARE_METRICS = {
                  "the run covers"),
     "covered": ("1", "fraction of the reference's times the run covers"),
 }
-#: what :func:`hydrosph.validation.metrics` reports of the reference alone: coordinates along
+#: what :func:`hydrosph.results.validation.metrics` reports of the reference alone: coordinates along
 #: ``reference`` (name in study.nc, units, long name)
 REFERENCE_VALUES = {
     "ref_peak": ("reference_peak", "m", "peak of the reference curve"),
     "ref_t_peak": ("reference_t_peak", "s", "time of the reference curve's peak"),
     "ref_onset": ("reference_onset", "s", "first time |reference| > 1 mm"),
 }
-#: the metrics of :func:`hydrosph.validation.interface`: units, long name
+#: the metrics of :func:`hydrosph.results.validation.interface`: units, long name
 INTERFACE_METRICS = {
     "min_gap": ("1", "smallest fluid-solid particle distance over the frames, in units of dx"),
     "t_min_gap": ("s", "time of the frame of the smallest fluid-solid distance"),
@@ -134,9 +134,9 @@ class VariantData:
     case : str
         The run's ``case.type``.
     rows : dict
-        Per reference key, the row of :func:`hydrosph.validation.compare`.
+        Per reference key, the row of :func:`hydrosph.results.validation.compare`.
     interface : dict
-        :func:`hydrosph.validation.interface`.
+        :func:`hydrosph.results.validation.interface`.
     notes : list of str
         What could not be read or computed, and why.
     """
@@ -191,8 +191,8 @@ def _read_series(ds, out: VariantData) -> None:
 def _read_metrics(ds, out: VariantData, registry) -> None:
     """The comparison rows (when the case declares reference curves) and the interface
     metrics of an open output into ``out``; a failure becomes a note."""
-    from .references import curves_of
-    from .validation import case_type, compare, interface
+    from ..results.references import curves_of
+    from ..results.validation import case_type, compare, interface
 
     reg = registry_or_default(registry)
     try:
@@ -217,7 +217,7 @@ def read_variant(record: VariantRecord, registry=None) -> VariantData:
     ----------
     record : VariantRecord
         The variant; its ``path`` or ``path.partial`` is read with
-        :func:`hydrosph.output.open_run` (trimmed to what was completely written).
+        :func:`hydrosph.runs.output.open_run` (trimmed to what was completely written).
     registry : hydrosph.registry.Registry, optional
         Where the case is looked up (default: the installed plugins).
 
@@ -226,7 +226,7 @@ def read_variant(record: VariantRecord, registry=None) -> VariantData:
     VariantData
         Empty (with a note) when there is no readable output.
     """
-    from .output import open_run
+    from ..runs.output import open_run
 
     out = VariantData()
     path, partial = Path(record.path), RunFiles(Path(record.path)).partial
@@ -433,7 +433,7 @@ def _run_variables(records: list[VariantRecord], reads: list[VariantData]) -> di
 
 
 def _interface_variables(reads: list[VariantData]) -> dict:
-    """One ``(variant,)`` variable per metric of :func:`hydrosph.validation.interface`."""
+    """One ``(variant,)`` variable per metric of :func:`hydrosph.results.validation.interface`."""
     keys = _union([list(INTERFACE_METRICS)] + [list(r.interface) for r in reads])
     out = {}
     for k in keys:
@@ -468,7 +468,7 @@ def _reference_coords(reads: list[VariantData], keys: list[str]) -> dict:
 
 def _compare_variables(reads: list[VariantData]) -> tuple[dict, dict]:
     """(coordinates, variables) of the ``(variant, reference)`` metrics of
-    :func:`hydrosph.validation.compare`; empty for a case without reference curves."""
+    :func:`hydrosph.results.validation.compare`; empty for a case without reference curves."""
     keys = _union(list(r.rows) for r in reads)
     if not keys:
         return {}, {}
@@ -496,7 +496,7 @@ def _dataset(records: list[VariantRecord], reads: list[VariantData], params: lis
     """The combined dataset, before the convergence variables."""
     import xarray as xr
 
-    from . import __version__
+    from .. import __version__
 
     series = _series_variables(reads)
     ref_coords, ref_data = _compare_variables(reads)
@@ -633,8 +633,8 @@ def _atomic(path: Path, write) -> Path:
 def _reference_curves(ds, registry=None) -> dict:
     """The reference curves of the study's case by (probe, space label); empty when it has
     one case that declares none, or several cases."""
-    from .references import COMPONENTS
-    from .validation import references
+    from ..results.references import COMPONENTS
+    from ..results.validation import references
 
     cases = [c for c in ds.attrs.get("cases", "").split(", ") if c]
     if len(cases) != 1:

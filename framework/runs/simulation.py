@@ -1,11 +1,11 @@
 """One simulation, ready to step: its particles, plan, compiled passes and integrator.
 
 Built in this order (each step in its own module): the plan from the enabled terms
-(:mod:`hydrosph.scheduler`), the bodies and the particle store (:mod:`hydrosph.bodies`), the
-selections of each term (:mod:`hydrosph.selection`), the compiled passes
-(:mod:`hydrosph.passes`, which generates them with :mod:`hydrosph.codegen`), probes and gauges
-(:mod:`hydrosph.diagnostics`). The time loop that steps it and writes the output is
-:class:`hydrosph.runner.TimeLoop`, started by :func:`hydrosph.runner.run`.
+(:mod:`hydrosph.engine.scheduler`), the bodies and the particle store (:mod:`hydrosph.runs.bodies`), the
+selections of each term (:mod:`hydrosph.runs.selection`), the compiled passes
+(:mod:`hydrosph.engine.passes`, which generates them with :mod:`hydrosph.engine.codegen`), probes and gauges
+(:mod:`hydrosph.runs.diagnostics`). The time loop that steps it and writes the output is
+:class:`hydrosph.runs.runner.TimeLoop`, started by :func:`hydrosph.runs.runner.run`.
 """
 
 from __future__ import annotations
@@ -15,19 +15,19 @@ import time as _time
 
 import numpy as np
 
-from . import jit
+from ..engine import jit
 from .bodies import build_geometry, build_particles
 from .checkpoint import bodies_hash
 from .diagnostics import Diagnostics
-from .fields import SOLID, WALL
-from .neighbours import NeighbourList
+from ..fields import SOLID, WALL
+from ..engine.neighbours import NeighbourList
 from .particles import Body
-from .passes import compile_plan
+from ..engine.passes import compile_plan
 from .preflight import check_output_fields
-from .scheduler import build_plan
+from ..engine.scheduler import build_plan
 from .selection import Selection
-from .subcycle import SolidSubstep
-from .terms import REFRESHED, PlanContext
+from ..engine.subcycle import SolidSubstep
+from ..terms import REFRESHED, PlanContext
 
 
 class Simulation:
@@ -45,7 +45,7 @@ class Simulation:
     def __init__(self, config, bodies: list[Body] | None = None, registry=None, plugin_manager=None,
                  compile: bool = True):
         if registry is None:
-            from .pluginmanager import default_registry
+            from ..pluginmanager import default_registry
 
             plugin_manager, registry = default_registry()
         self.pm, self.registry, self.config = plugin_manager, registry, config
@@ -147,7 +147,7 @@ class Simulation:
                     self.store.arrays[name][rows] = 0.0
 
     def evaluate_solids(self) -> None:
-        """The solids' own rates only (the multi-rate sub-step; :mod:`hydrosph.subcycle`)."""
+        """The solids' own rates only (the multi-rate sub-step; :mod:`hydrosph.engine.subcycle`)."""
         self.solid.evaluate(self)
 
     def _run(self, cp) -> None:

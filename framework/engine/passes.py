@@ -2,7 +2,7 @@
 
 :func:`compile_plan` packs every term's constants (``Term.constants``, with the context as the
 term may see it), resolves its selection into masks, loads the generated driver
-(:mod:`hydrosph.codegen`) and compiles it for the run's argument types at once - so a plugin
+(:mod:`hydrosph.engine.codegen`) and compiles it for the run's argument types at once - so a plugin
 defect shows when the simulation is set up (``hydrosph plan`` compiles too), never in the
 middle of a run. A driver that does not compile is diagnosed body by body and reported as a
 :class:`~hydrosph.errors.PluginError` naming the term, its file and what is wrong (a body that
@@ -23,8 +23,8 @@ from numba.core import types
 from numba.core.errors import NumbaError
 
 from .codegen import PassSpec, half_columns, load_pass
-from .errors import HydrosphError, PluginError
-from .terms import AFTER_STEP
+from ..errors import HydrosphError, PluginError
+from ..terms import AFTER_STEP
 
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
@@ -81,7 +81,7 @@ def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
                  ) -> tuple[list[CompiledPass], list[CompiledPass]]:
     """(passes of the rate evaluation, constraint passes run after each step).
 
-    ``half``: the pair passes visit each pair once (:func:`hydrosph.codegen.half_driver`).
+    ``half``: the pair passes visit each pair once (:func:`hydrosph.engine.codegen.half_driver`).
 
     With ``f`` (the particle store's fields) and ``nl`` (a neighbour list) every driver is
     compiled for their types now; without them (``hydrosph validate``) only the constants and
@@ -101,7 +101,7 @@ def restrict(plan, selection, only: np.ndarray, within: str | None = None):
     of the rate evaluation with its rows cut to those bodies and its pairs to pairs inside
     them; terms left with nothing to do are dropped, and so are the constraint stages.
 
-    Returns ``(sub-plan, selections)``: a :class:`~hydrosph.scheduler.Plan` whose passes hold
+    Returns ``(sub-plan, selections)``: a :class:`~hydrosph.engine.scheduler.Plan` whose passes hold
     the kept terms (``Plan.explain`` shows it) and, per pass, each kept term's (pair mask,
     row mask) as the drivers take them. This is the plan of the multirate integrator's solid
     sub-step: derived from the terms' declared selections, never from a list per case.

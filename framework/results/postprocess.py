@@ -2,7 +2,7 @@
 
 What they share: the integer ids of the body, material, phase and probe labels of a run, the
 von Mises stress of the solids, the choice of frames, the output folder checks and a progress
-line. Everything here reads a dataset opened with :func:`hydrosph.output.open_run`.
+line. Everything here reads a dataset opened with :func:`hydrosph.runs.output.open_run`.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .fields import PHASES
+from ..errors import InputError
+from ..fields import PHASES
 
 
 def von_mises(tau: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The solids' sub-step of a multi-rate integrator (``Integrator.subcycles_solids``).
 
 :class:`SolidSubstep` holds the plan of the sub-step - every term of the run's plan cut to the
-rows of the solid bodies and to the pairs between solid particles (:func:`hydrosph.passes.
+rows of the solid bodies and to the pairs between solid particles (:func:`hydrosph.engine.passes.
 restrict`, from the terms' declared selections) - compiled as drivers over the solid rows only,
 and evaluates it: :meth:`SolidSubstep.evaluate` recomputes the solids' own rates (their stress
 divergence, artificial viscosity and stress, velocity gradient, Jaumann rate, gravity) without
@@ -14,8 +14,8 @@ import time as _time
 
 import numpy as np
 
-from .fields import SOLID
-from .kinds import sub_cycled
+from ..fields import SOLID
+from ..kinds import sub_cycled
 from .passes import compile_subset, restrict
 
 

@@ -14,9 +14,9 @@ from __future__ import annotations
 import graphlib
 from dataclasses import dataclass
 
-from .errors import PlanError
-from .registry import Registry
-from .terms import STAGE_KIND, STAGE_ORDER, STAGES, Term, TermParams
+from ..errors import PlanError
+from ..registry import Registry
+from ..terms import STAGE_KIND, STAGE_ORDER, STAGES, Term, TermParams
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ flag (:data:`FLAGS`) instead of a number that means nothing: a divergent or stal
 gives NaN.
 
 :func:`gci` works on plain numbers; :func:`convergence` applies it to the metrics of a combined
-study (:mod:`hydrosph.studyresult`) for every series of variants that differ only in their
+study (:mod:`hydrosph.studies.studyresult`) for every series of variants that differ only in their
 grid spacing. This module knows no metric, case or physics.
 """
 
@@ -242,7 +242,7 @@ def series_of(ds, refinement: str = "dx") -> list[dict]:
     Parameters
     ----------
     ds : xarray.Dataset
-        A combined study (:func:`hydrosph.studyresult.combine`): dimension ``variant``, one
+        A combined study (:func:`hydrosph.studies.studyresult.combine`): dimension ``variant``, one
         coordinate per swept parameter (listed in the attribute ``swept_parameters``).
     refinement : str
         The coordinate that holds the grid spacing.
@@ -314,7 +314,7 @@ def convergence(ds, metrics: list[str] | None = None, refinement: str = "dx"):
     Parameters
     ----------
     ds : xarray.Dataset
-        A combined study (:func:`hydrosph.studyresult.combine`).
+        A combined study (:func:`hydrosph.studies.studyresult.combine`).
     metrics : list of str, optional
         The metric variables (dims ``(variant,)`` or ``(variant, reference)``); default: the
         attribute ``scalar_metrics`` of ``ds`` (a JSON list).

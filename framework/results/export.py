@@ -12,7 +12,7 @@ vertex cell each. ``frames.pvd`` is only the list of those files with their simu
     padded to 3 components with z = 0 (``position``, ``velocity``, ...); tensors as one scalar
     array per component, ``deviatoric_stress_xx``, ``deviatoric_stress_xy``,
     ``deviatoric_stress_yy`` (``grad_v_yx`` ...); ``von_mises`` (plane strain, computed from
-    ``deviatoric_stress`` by :func:`hydrosph.postprocess.von_mises`); the static ``mass`` and
+    ``deviatoric_stress`` by :func:`hydrosph.results.postprocess.von_mises`); the static ``mass`` and
     ``fixed``; the integer labels ``body_id``, ``material_id``, ``phase_id`` and ``probe_id``
     (the probe's index, -1 for the other particles). Field data: ``TimeValue`` (ParaView's
     time of a single file) and one one-element integer array per label, ``body:NAME``,
@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .postprocess import nearest, prepare_dir, run_labels, von_mises
 
 #: files a previous export wrote (removed first with ``overwrite=True``; nothing else is)
@@ -164,7 +164,7 @@ def export_vtk(path: str | Path, out_dir: str | Path, every: int = 1, overwrite:
     ----------
     path : path
         A run's output (``OUT.nc``, or the ``OUT.nc.partial`` of a running or stopped run:
-        the completely written frames), opened with :func:`hydrosph.output.open_run`.
+        the completely written frames), opened with :func:`hydrosph.runs.output.open_run`.
     out_dir : path
         The folder to write into (created); refused when not empty unless ``overwrite``.
     every : int
@@ -184,7 +184,7 @@ def export_vtk(path: str | Path, out_dir: str | Path, every: int = 1, overwrite:
     InputError
         Missing or foreign file, a run with no frame, ``every`` < 1, an unusable folder.
     """
-    from .output import open_run
+    from ..runs.output import open_run
 
     if int(every) < 1:
         raise InputError(f"export: --every must be a positive integer (got {every})")

@@ -8,7 +8,7 @@ come from the field catalogue: ``x``, ``v``, ``rho``, ``p``, ``tau`` (``position
 
 Written so that a fault loses at most the frame being written: the file ``OUT.partial`` is
 allocated in full when the run starts (``time`` and ``probe_time`` have the sizes the
-:class:`~hydrosph.schedule.Schedule` computes, every variable stored contiguously), so the run
+:class:`~hydrosph.engine.schedule.Schedule` computes, every variable stored contiguously), so the run
 never grows it - a full disk or a file-size limit is refused before the first step - and each
 frame overwrites its own slot in place. ``frames_written`` and ``probe_samples_written`` count
 the slots completely written; they are updated after the data and synced, so a reader (another
@@ -28,9 +28,9 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .runfiles import RunFiles, write_error
-from .fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
+from ..fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
 
 
 def open_run(path: str | Path, load: bool = False):
@@ -327,7 +327,7 @@ def _threads() -> str:
 
 def _attributes(writer, version: str, dt_label: str) -> None:
     """The global attributes, and the counters the time loop updates in place."""
-    from . import __version__
+    from .. import __version__
 
     ds, sim, cfg = writer.ds, writer.sim, writer.sim.config
     ds.title = cfg.title or "hydrosph run"

@@ -1,7 +1,7 @@
 """When a run writes frames and probe samples, and how many it will write.
 
-The time loop (:class:`hydrosph.runner.TimeLoop`) asks :class:`Schedule` whether a frame or a
-probe sample is due and when the next one is; the output (:class:`hydrosph.output.OutputWriter`)
+The time loop (:class:`hydrosph.runs.runner.TimeLoop`) asks :class:`Schedule` whether a frame or a
+probe sample is due and when the next one is; the output (:class:`hydrosph.runs.output.OutputWriter`)
 asks it how many there will be, so the file can be allocated in full before the first step: a
 run never grows its output file, so a full disk or a file-size limit is found before it starts,
 never halfway through a frame. With a fixed time step the counts are exact (the same rules

@@ -22,10 +22,10 @@ import time as _time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .checkpoint import config_differences
-from .errors import ConfigError, HydrosphError, InputError
-from .pluginmanager import registry_or_default
-from .runfiles import RunFiles, lock_holder
+from ..runs.checkpoint import config_differences
+from ..errors import ConfigError, HydrosphError, InputError
+from ..pluginmanager import registry_or_default
+from ..runs.runfiles import RunFiles, lock_holder
 from .study import Study
 
 #: how often the progress display looks at the running variants' outputs [s]
@@ -108,7 +108,7 @@ def plan_outputs(study: Study, out_dir: Path) -> dict[str, str]:
 
 def check_variants(study: Study, registry=None) -> None:
     """The preflight of every variant (estimates, dt, resolution, memory), before any runs."""
-    from .preflight import preflight
+    from ..runs.preflight import preflight
 
     for v in study.variants:
         try:
@@ -173,7 +173,7 @@ def run_study(study: Study, out_dir: Path, *, workers: int | None = None, thread
     """Run every variant that is not complete yet and combine all of them.
 
     Returns ``(dataset, records)``: the combined result (also ``DIR/study.nc``) and one
-    :class:`hydrosph.studyresult.VariantRecord` per variant. Raises KeyboardInterrupt after
+    :class:`hydrosph.studies.studyresult.VariantRecord` per variant. Raises KeyboardInterrupt after
     stopping the cluster when interrupted (finished variants keep their outputs)."""
     from .studyresult import VariantRecord, combine
 

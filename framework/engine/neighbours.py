@@ -168,7 +168,7 @@ def chunk_layout(start: np.ndarray, nbr: np.ndarray, nch: int) -> tuple[np.ndarr
 
     Returns ``(bounds, offsets)``: chunk c holds rows ``bounds[c]:bounds[c+1]``; its buffer
     rows are ``offsets[c]:offsets[c+1]``, one per particle from ``bounds[c]`` to the last
-    neighbour any of its rows has (:func:`hydrosph.codegen.half_driver`). The bounds depend on
+    neighbour any of its rows has (:func:`hydrosph.engine.codegen.half_driver`). The bounds depend on
     the particle count only, not on the list: the sums of a row then do not depend on when the
     list was built (a resumed run rebuilds it at another step and stays bit-identical)."""
     n = start.shape[0] - 1

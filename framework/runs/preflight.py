@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, HydrosphError, InputError, PluginError, ResourceError
-from .fields import DEFAULT_OUTPUT, PHASES, WALL
-from .kinds import material_speeds, sub_cycled
+from ..errors import ConfigError, HydrosphError, InputError, PluginError, ResourceError
+from ..fields import DEFAULT_OUTPUT, PHASES, WALL
+from ..kinds import material_speeds, sub_cycled
 from .particles import Body, BodyEstimate, CaseEstimate
 
 #: a deformable body needs at least this many particles across (else ``unsafe_dx``)
@@ -73,7 +73,7 @@ class Estimate:
     dt, dt_fixed, dt_limit : the time step [s] (``time.dt``, or the first adaptive step), whether
         it is fixed, and the stability limit h / (c + |v|max) [s].
     steps : the number of steps (at least this many when the step is adaptive).
-    plan : the checked :class:`~hydrosph.scheduler.Plan`.
+    plan : the checked :class:`~hydrosph.engine.scheduler.Plan`.
     """
 
     dx: float
@@ -382,10 +382,10 @@ def _down3(value: float) -> float:
 def check_plan(config, registry, bodies, phases):
     """The plan, the selections and constants of its terms, ``output.fields`` and the probes,
     checked against the bodies' names, materials and phases (no particle needed)."""
-    from .passes import compile_plan
-    from .scheduler import build_plan
+    from ..engine.passes import compile_plan
+    from ..engine.scheduler import build_plan
     from .selection import Selection
-    from .terms import PlanContext
+    from ..terms import PlanContext
 
     plan = build_plan(config.enabled_terms(), registry)
     names = [b.name for b in bodies]

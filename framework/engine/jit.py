@@ -9,7 +9,7 @@ BODY = dict(inline="always", cache=False, error_model="numpy")
 
 
 def body(func):
-    """Decorator for a term's pair/particle function: ``@hydrosph.jit.body``."""
+    """Decorator for a term's pair/particle function: ``@hydrosph.engine.jit.body``."""
     return numba.njit(**BODY)(func)
 
 

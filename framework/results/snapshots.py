@@ -7,7 +7,7 @@ Which particles each ``field`` colours (walls are always drawn grey, without a c
     the fluid and the solids, on one colour scale: ``pressure`` [Pa], ``speed`` = |velocity|
     [m s-1], ``density`` [kg m-3].
 ``von_mises``
-    the solids by their von Mises stress (plane strain, :func:`hydrosph.postprocess.von_mises`
+    the solids by their von Mises stress (plane strain, :func:`hydrosph.results.postprocess.von_mises`
     from ``deviatoric_stress``); the fluid by ``fluid`` (``pressure`` or ``speed``, a second
     colour scale in blues) or in plain light blue (``fluid="none"``).
 ``body``
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .postprocess import nearest, prepare_dir, run_labels, von_mises
 
 FIELDS = ("pressure", "von_mises", "speed", "density", "body")
@@ -352,7 +352,7 @@ def snapshots(path, out_dir, field: str = "pressure", times=None, grid: bool = F
     ----------
     path : path
         A run's output (``OUT.nc`` or ``OUT.nc.partial``), read with
-        :func:`hydrosph.output.open_run`.
+        :func:`hydrosph.runs.output.open_run`.
     out_dir : path
         Folder for the pictures (created): ``FIELD_NNNNN.png`` per frame (NNNNN: the frame's
         index in the file), or ``FIELD_grid.png`` with ``grid``.
@@ -378,7 +378,7 @@ def snapshots(path, out_dir, field: str = "pressure", times=None, grid: bool = F
     list of Path
         The files written.
     """
-    from .output import open_run
+    from ..runs.output import open_run
 
     plt = pyplot()
     ds = open_run(path)
@@ -430,7 +430,7 @@ def animate(path, out_dir, field: str = "pressure", fmt: str = "gif", fluid: str
     Path
         The file written.
     """
-    from .output import open_run
+    from ..runs.output import open_run
 
     plt = pyplot()
     writer = _writer(fmt, fps)
