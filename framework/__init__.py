@@ -25,19 +25,23 @@ READABLE_WHILE_RUNNING = ("netCDF4" not in _sys.modules
                           or _os.environ.get("HDF5_USE_FILE_LOCKING", "").upper() == "FALSE")
 _os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
-# threads that wait for work sleep instead of spinning, so runs share a machine (measured in
-# docs/performance.md, "Sharing the machine"): numba takes TBB when it is installed (a
-# dependency on x86-64 Linux and Windows), else OpenMP, told here to wait passively. A
-# threading layer chosen by the user (NUMBA_THREADING_LAYER) is left as it is, with its waiting.
+# threads that wait for work sleep instead of spinning, so runs share a machine: TBB, loaded
+# here from hydrosph's own dependency, else OpenMP told to wait passively (hydrosph.engine.
+# threads). A threading layer chosen by the user (NUMBA_THREADING_LAYER) is left as it is.
 if "NUMBA_THREADING_LAYER" not in _os.environ:
     _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+from .engine import threads as _threads  # noqa: E402  (imports no numba)
+
+_threads.preload_tbb()
 
 #: the wings of the framework and their modules. Before the wings a module lived at the top
 #: (``hydrosph.simulation``): those paths keep working, as aliases of the same module objects.
 WINGS = {
-    "engine": ("scheduler", "codegen", "passes", "neighbours", "schedule", "subcycle", "jit"),
+    "engine": ("scheduler", "codegen", "passes", "checks", "neighbours", "schedule",
+               "subcycle", "jit", "threads", "listening"),
     "runs": ("runner", "simulation", "bodies", "selection", "particles", "checkpoint",
-             "runfiles", "runstatus", "output", "preflight", "diagnostics", "progress"),
+             "runfiles", "runstatus", "output", "preflight", "diagnostics", "progress",
+             "stopping"),
     "results": ("validation", "snapshots", "export", "postprocess", "references"),
     "studies": ("study", "studyrun", "studyresult", "convergence"),
 }

@@ -62,14 +62,57 @@ def test_threads_wait_passively_unless_the_user_chose_a_layer():
     assert _probe({"OMP_WAIT_POLICY": "ACTIVE"})["wait"] == "ACTIVE"  # never overridden
 
 
-def _has_tbb() -> bool:
-    try:
-        importlib.metadata.version("tbb")  # a wheel of libraries: no module to import
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
+def _tbb_is_a_dependency_here() -> bool:
+    from hydrosph.engine.threads import tbb_is_a_dependency
+
+    return tbb_is_a_dependency()
 
 
-@pytest.mark.skipif(not _has_tbb(), reason="the tbb package is a dependency on x86-64 Linux and Windows only")
-def test_tbb_is_the_layer_where_it_is_installed():
-    assert _probe({})["layer"] == "tbb"
+def test_the_layer_that_loads_is_the_one_hydrosph_arranged_for():
+    """Asked of numba after a parallel region ran (not of pip): where hydrosph installs TBB,
+    it is the layer (issue 20: in a fresh venv numba had silently taken OpenMP)."""
+    probe = _probe({})
+    code = ("import hydrosph.engine.threads as t; print(t.expected_layer(), t.preload_tbb()[0])")
+    expected, path = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                    check=True).stdout.split()
+    assert probe["layer"] == expected
+    if _tbb_is_a_dependency_here():
+        assert expected == "tbb" and Path(path).name.startswith("libtbb.so.12")
+
+
+def test_tbb_is_loaded_by_its_path_in_the_distribution(monkeypatch):
+    """Not by name through the loader's search path (numba's tbbpool has no rpath to a venv's
+    lib/), so it loads wherever pip put the wheel's files."""
+    from hydrosph.engine import threads
+
+    if threads.tbb_file() is None:
+        pytest.skip("the tbb package is not installed here")
+    calls = []
+    monkeypatch.setattr(threads, "_preloaded", None)
+    monkeypatch.setattr(threads.ctypes, "CDLL", lambda path, mode=0: calls.append(path))
+    path, why = threads.preload_tbb()
+    assert calls == [path] and os.path.isabs(path) and why == ""
+    dist = importlib.metadata.distribution("tbb")
+    assert any(os.path.realpath(dist.locate_file(f)) == path for f in dist.files)
+
+
+def test_a_run_says_once_when_numba_did_not_take_tbb(tmp_path):
+    """A layer other than TBB where hydrosph installs it (here: numba's TBB extension made
+    unimportable) is said once per process, with the layer that actually runs."""
+    if not _tbb_is_a_dependency_here():
+        pytest.skip("hydrosph installs TBB on x86-64 Linux and Windows only")
+    code = ("import sys; sys.modules['numba.np.ufunc.tbbpool'] = None\n"
+            "import hydrosph, numba\n"
+            f"cfg = hydrosph.load_config({str(RINGS)!r}, overrides={FAST!r})\n"
+            "for k in range(2):\n"
+            f"    hydrosph.run(cfg, out={str(tmp_path)!r} + f'/r{{k}}.nc', progress=False,"
+            " unsafe_dx=True)\n"
+            "print(numba.threading_layer())")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    layer = out.stdout.split()[-1]
+    assert layer in ("omp", "workqueue")
+    notes = [line for line in out.stderr.splitlines() if line.startswith("note: numba runs")]
+    assert len(notes) == 1 and f"'{layer}' threading layer, not TBB" in notes[0], out.stderr

@@ -7,7 +7,10 @@ mixed), submits the rest to a Dask cluster - a :class:`distributed.LocalCluster`
 processes sized to the machine by default, or an existing scheduler - shows the progress, and
 combines what the variants wrote into ``DIR/study.nc`` and its tables.
 
-A task runs in a worker process: the run's numba threads are ``threads_per_run``; a variant
+A task runs in a worker process: the run's numba threads are ``threads_per_run``, set with
+``numba.set_num_threads`` in the task (the worker's ``NUMBA_NUM_THREADS`` is never changed: numba
+refuses a change once its pool runs, and a worker may have started it before the task, e.g.
+while importing hydrosph from the cache; issue 20); a variant
 that fails is recorded with its error and does not stop the others; a worker that dies during a
 task has the task run again by Dask on another worker, which continues the variant from its
 last checkpoint (the output lock dies with the process).
@@ -52,7 +55,6 @@ class Task:
 
 def run_variant(task: Task) -> dict:
     """Run one variant in a worker; never raises for a failed run (the error is returned)."""
-    os.environ.setdefault("NUMBA_NUM_THREADS", str(task.threads))
     import hydrosph
 
     files = RunFiles(Path(task.out))
@@ -132,8 +134,7 @@ def make_client(scheduler: str | None, workers: int | None, threads_per_run: int
                              f"tcp://127.0.0.1:8786") from None
     n = workers or max(1, (os.cpu_count() or 1) // threads_per_run)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", worker_dashboard_address=None,
-                           env={"NUMBA_NUM_THREADS": str(threads_per_run)})
+                           dashboard_address=":0", worker_dashboard_address=None)
     return Client(cluster), cluster
 
 
@@ -152,13 +153,15 @@ def submit(client, study: Study, out_dir: Path, actions: dict, threads: int) -> 
 
 
 def variant_time(path: Path) -> float | None:
-    """The simulated time of a running variant's last frame (None before the first)."""
+    """The simulated time a running variant has reached: its last frame or, later, its last
+    probe sample (None before either)."""
     try:
         import netCDF4
 
         with netCDF4.Dataset(RunFiles(path).partial) as ds:
-            n = int(ds["frames_written"][...])
-            return float(ds["time"][n - 1]) if n else None
+            times = [float(ds[axis][n - 1]) for axis, count in (("time", "frames_written"), (
+                "probe_time", "probe_samples_written")) if (n := int(ds[count][...]))]
+            return max(times) if times else None
     except Exception:  # not there yet, or being created: no time to show
         return None
 

@@ -44,10 +44,24 @@ def env1():
     return env
 
 
-def study_cmd(*args, **kw):
+def cold(root: Path) -> dict:
+    """The environment of a fresh install: empty hydrosph and numba caches, and no
+    NUMBA_NUM_THREADS anywhere (issue 20: every variant whose passes were not cached failed
+    with numba's 'Cannot set NUMBA_NUM_THREADS ... once the threads have been launched')."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_NUM_THREADS", "HDF5_USE_FILE_LOCKING")}
+    for name in ("HYDROSPH_CACHE_DIR", "NUMBA_CACHE_DIR"):
+        folder = root / name.lower()
+        assert not folder.exists() or not any(folder.iterdir())
+        folder.mkdir(parents=True, exist_ok=True)
+        env[name] = str(folder)
+    return env
+
+
+def study_cmd(*args, env=None, **kw):
     return subprocess.Popen([sys.executable, "-m", "hydrosph", "study", *map(str, args)],
-                            cwd=ROOT, env=env1(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, **kw)
+                            cwd=ROOT, env=env or env1(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
 
 
 def same_results(a: Path, b: Path) -> None:
@@ -63,10 +77,11 @@ def same_results(a: Path, b: Path) -> None:
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
-    """The tiny study on a LocalCluster of two worker processes."""
+    """The tiny study on a LocalCluster of two worker processes, from empty caches."""
     root = tmp_path_factory.mktemp("study")
     spec = write(root / "tiny.yaml", TINY)
-    proc = study_cmd(spec, "-o", root / "local", "--workers", "2", "--plot")
+    proc = study_cmd(spec, "-o", root / "local", "--workers", "2", "--plot",
+                     env=cold(root / "caches"))
     out, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
     return spec, root / "local", out, err
@@ -74,7 +89,7 @@ def local(tmp_path_factory):
 
 def test_the_combined_result_is_labeled_by_variant_and_coordinates(local):
     spec, out, stdout, stderr = local
-    assert "4 of 4 variants completed" in stdout
+    assert "4 of 4 variants completed" in stdout and "study: variant" not in stderr
     assert "study: 4 done, 0 failed" in stderr                       # the progress lines
     with xr.open_dataset(out / "study.nc") as ds:
         assert sorted(ds.variant.values) == sorted(["shipped,dx=0.003", "shipped,dx=0.0025",
@@ -114,22 +129,26 @@ def test_a_changed_base_config_is_not_mixed_with_old_results(local, tmp_path, ca
 
 
 def test_the_same_study_on_a_real_dask_scheduler_gives_the_same_result(local, tmp_path):
+    """From empty caches too: the scheduler, its two workers and the client all start on
+    fresh cache folders, none with NUMBA_NUM_THREADS set."""
     spec, out, _, _ = local
+    env = cold(tmp_path / "caches")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     address = f"tcp://127.0.0.1:{port}"
     procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], env=env1(), stdout=subprocess.DEVNULL,
+                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)]
     try:
         time.sleep(2.0)
         procs += [subprocess.Popen(["dask", "worker", address, "--nthreads", "1",
-                                    "--no-dashboard"], env=env1(), stdout=subprocess.DEVNULL,
+                                    "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
                                    stderr=subprocess.DEVNULL) for _ in range(2)]
-        proc = study_cmd(spec, "-o", tmp_path / "remote", "--scheduler", address, "-q")
-        _, err = proc.communicate(timeout=600)
+        proc = study_cmd(spec, "-o", tmp_path / "remote", "--scheduler", address, env=env)
+        stdout, err = proc.communicate(timeout=600)
         assert proc.returncode == 0, err
+        assert "4 of 4 variants completed" in stdout and "study: variant" not in err
     finally:
         for p in procs:
             p.terminate()
