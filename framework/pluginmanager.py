@@ -144,24 +144,61 @@ def _check_hooks(pm: pluggy.PluginManager) -> None:
                 raise PluginError(
                     f"plugin '{plugin_name(pm, plugin)}' defines '{name}', which is not a hydrosph "
                     f"hook; {hint}the hooks are: {', '.join(known)}")
+    _check_pending(pm, known)
+
+
+def _check_pending(pm: pluggy.PluginManager, known: list[str]) -> None:
+    """A ``@hydrosph.hookimpl`` function whose name is no hook (``register_terms``): one line
+    naming the plugin, the function and the closest hook."""
+    for name in list(vars(pm.hook)):
+        caller = getattr(pm.hook, name)
+        if name.startswith("_") or caller.has_spec():
+            continue
+        for impl in caller.get_hookimpls():
+            if impl.optionalhook:
+                continue
+            close = difflib.get_close_matches(name, known, n=1, cutoff=0.5) or \
+                difflib.get_close_matches(f"hydrosph_{name}", known, n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            raise PluginError(
+                f"plugin '{plugin_name(pm, impl.plugin)}' marks '{name}' with @hydrosph.hookimpl, "
+                f"but it is not a hydrosph hook; {hint}the hooks are: {', '.join(known)}")
     pm.check_pending()
 
 
 def build_registry(pm: pluggy.PluginManager) -> Registry:
+    """Call every register hook with one :class:`Registry`; then check its fields and note
+    the plugins that registered nothing (``Registry.silent_plugins``)."""
     reg = Registry()
+    added: dict[int, int] = {}  # id(plugin) -> objects it registered
     for hook_name in REGISTER_HOOKS:
         hook = getattr(pm.hook, hook_name)
         for impl in hook.get_hookimpls():  # registration order: built-ins, then entry points
             reg.current_plugin = plugin_name(pm, impl.plugin)
+            before = reg.size()
             try:
                 impl.function(registry=reg)
             except PluginError:
                 raise
             except Exception as exc:  # a broken plugin must say who it is
                 raise PluginError(f"plugin '{reg.current_plugin}' failed in {hook_name}: {exc}") from exc
+            added[id(impl.plugin)] = added.get(id(impl.plugin), 0) + reg.size() - before
     reg.current_plugin = "?"
     reg.check_fields()
+    reg.silent_plugins = _silent(pm, added)
     return reg
+
+
+def _silent(pm: pluggy.PluginManager, added: dict[int, int]) -> list[str]:
+    """Plugins that registered no object and implement no observer hook: pluggy found no
+    ``@hydrosph.hookimpl`` function in them (undecorated, or under another name), or their
+    register hooks added nothing."""
+    out = []
+    for plugin in pm.get_plugins():
+        hooks = {caller.name for caller in pm.get_hookcallers(plugin) or ()}
+        if not added.get(id(plugin)) and not hooks - set(REGISTER_HOOKS):
+            out.append(plugin_name(pm, plugin))
+    return out
 
 
 def registry_or_default(registry: Registry | None = None) -> Registry:

@@ -28,6 +28,9 @@ class Registry:
     integrators: dict[str, Entry] = field(default_factory=dict)
     fields: FieldCatalogue = field(default_factory=core_catalogue)
     current_plugin: str = "?"
+    #: plugins that were loaded but registered nothing and observe nothing (no hook
+    #: implementation found: an undecorated or misnamed hook), named in "unknown" messages
+    silent_plugins: list[str] = field(default_factory=list)
 
     # ------------------------------------------------------------------ helpers
     def _add(self, table: dict, kind: str, name: str, obj: type) -> None:
@@ -75,6 +78,22 @@ class Registry:
         """Register an integrator (:class:`hydrosph.kinds.Integrator` or the same attributes)."""
         kinds.check_integrator(cls, self.current_plugin)
         self._add(self.integrators, "integrator", cls.type, cls)
+
+    def size(self) -> int:
+        """How many objects of every kind are registered."""
+        return sum(len(t) for t in (self.terms, self.materials, self.cases, self.kernels,
+                                    self.integrators))
+
+    def silent_hint(self, hook: str) -> str:
+        """'' or, when plugins registered nothing, a parenthesis naming them and ``hook``, for
+        a message about an unknown term, material, case, kernel or integrator name."""
+        names = self.silent_plugins
+        if not names:
+            return ""
+        one = len(names) == 1
+        return (f" (plugin{'' if one else 's'} {', '.join(repr(n) for n in names)} "
+                f"{'was' if one else 'were'} loaded but registered nothing: does "
+                f"{'it' if one else 'each'} define {hook} decorated with @hydrosph.hookimpl?)")
 
     def check_fields(self) -> None:
         """After all plugins registered: every declared field exists and has the right role,

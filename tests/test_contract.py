@@ -11,6 +11,7 @@ from typing import Literal
 import numba
 import numpy as np
 import pytest
+from pydantic import Field
 
 import hydrosph
 from hydrosph.errors import ConfigError, PlanError, PluginError
@@ -72,10 +73,10 @@ def registry_with(**kinds):
     return pm, build_registry(pm)
 
 
-def simulation_with(term, terms=None):
+def simulation_with(term, terms=None, bodies=None, **extra):
     pm, reg = registry_with(terms=[term])
-    cfg = hydrosph.load_config(config(terms or {term.name: {}}), registry=reg)
-    return hydrosph.Simulation(cfg, bodies=lattice(), registry=reg, plugin_manager=pm)
+    cfg = hydrosph.load_config(config(terms or {term.name: {}}, **extra), registry=reg)
+    return hydrosph.Simulation(cfg, bodies=bodies or lattice(), registry=reg, plugin_manager=pm)
 
 
 @numba.njit(inline="always")
@@ -133,6 +134,16 @@ class Typo(ParticleTerm):
     particle = staticmethod(_typo)
 
 
+def def_line(fn) -> str:
+    """``file:line`` of a body's ``def`` (what the compile messages name)."""
+    import inspect
+
+    py = fn.py_func
+    lines, first = inspect.getsourcelines(py)
+    k = next(k for k, line in enumerate(lines) if line.lstrip().startswith("def "))
+    return f"{py.__code__.co_filename}:{first + k}"
+
+
 @pytest.mark.parametrize("term, says", [
     (TooMany, "returns 3 value(s) where 2 are declared"),
     (TooFew, "returns 1 value(s) where 2 are declared"),
@@ -144,9 +155,240 @@ def test_a_body_with_the_wrong_results_is_refused_at_set_up_naming_the_term(term
         simulation_with(term)
     msg = str(e.value)
     assert f"term '{term.name}'" in msg and says in msg, msg
-    assert "test_contract.py" in msg                 # where the term is defined
-    assert "components of a (2)" in msg or "components of p (1)" in msg
-    assert "\x1b[" not in msg and "Traceback" not in msg
+    body = term.pair if issubclass(term, PairTerm) else term.particle
+    assert f"term '{term.name}' ({def_line(body)}): its `" in msg   # the body's own file:line
+    assert "\x1b[" not in msg and "Traceback" not in msg and "\n" not in msg
+    if term is Typo:   # a typing error: numba's first lines, no word about the return value
+        assert "Unknown attribute 'no_such_field' of type f (the field arrays)" in msg
+        assert "must return a tuple" not in msg and "components of" not in msg
+    else:              # the return value: the hint on what it must be
+        assert "it must return a tuple of floats, the components of" in msg
+        assert "components of a (2)" in msg or "components of p (1)" in msg
+
+
+@numba.njit(inline="always")
+def _missing_helper_attr(i, j, xij, yij, r, w, gx, gy, f, c):
+    return (f.v[i, 0] * f.no_such_thing(j), gy)
+
+
+def test_a_typing_error_in_a_pair_body_names_the_body_not_the_class():
+    class Broken(TooMany):
+        name = "broken"
+        pair = staticmethod(_missing_helper_attr)
+
+    with pytest.raises(PluginError) as e:
+        simulation_with(Broken)
+    msg = str(e.value)
+    assert msg.startswith(f"term 'broken' ({def_line(_missing_helper_attr)}): its `pair` "
+                          f"function does not compile: "), msg
+    assert "no_such_thing" in msg and "must return a tuple" not in msg
+
+
+# ------------------------------------------------------------------ optional parameters left null
+class OptionalRate(TermParams):
+    k: float | None = Field(None, ge=0.0, description="an optional rate [s-1]")
+
+
+@numba.njit(inline="always")
+def _drag_k(i, f, c):
+    return (-c.k * f.v[i, 0], -c.k * f.v[i, 1])
+
+
+class OptionalDrag(ParticleTerm):
+    """a = -k v with an optional k: the default constants() leaves a null k out."""
+    name = "optional_drag"
+    stage = "external"
+    reads = ("v",)
+    accumulates = ("a",)
+    Params = OptionalRate
+    particle = staticmethod(_drag_k)
+
+
+class NullDrag(OptionalDrag):
+    """Its constants() hands the null k on."""
+    name = "null_drag"
+
+    @classmethod
+    def constants(cls, params, ctx):
+        return {"k": params.k}
+
+
+class NoDrag(OptionalDrag):
+    """Reads c.k, which neither its parameters nor its constants() have."""
+    name = "no_drag"
+    Params = TermParams
+
+
+def test_a_constant_that_is_none_names_the_parameter():
+    with pytest.raises(PluginError) as e:
+        simulation_with(NullDrag)
+    assert str(e.value) == (
+        f"term 'null_drag' ({_where_of(NullDrag)}): its constants() gives k = None (an optional "
+        f"parameter left null?): give terms.null_drag.k in the config or a default in "
+        f"constants()")
+
+
+def test_a_body_reading_a_constant_its_term_does_not_give_is_named():
+    with pytest.raises(PluginError) as e:
+        simulation_with(OptionalDrag)
+    msg = str(e.value)
+    assert msg == (f"term 'optional_drag' ({def_line(_drag_k)}): its `particle` function reads "
+                   f"the constant c.k, which the term's constants() does not give (it gives: "
+                   f"none); terms.optional_drag.k is null (an optional parameter left null?): "
+                   f"give terms.optional_drag.k in the config or a default in constants()"), msg
+    with pytest.raises(PluginError, match=r"reads the constant c.k, which the term's "
+                                          r"constants\(\) does not give \(it gives: none\); add "
+                                          r"'k' to the term's constants\(\)"):
+        simulation_with(NoDrag)
+    sim = simulation_with(OptionalDrag, {"optional_drag": {"k": 2.0}})  # given: it runs
+    sim.store.arrays["v"][:] = 1.0
+    sim.evaluate()
+    assert np.all(sim.store.arrays["a"] == -2.0)
+
+
+def _where_of(cls) -> str:
+    import inspect
+
+    return f"{inspect.getsourcefile(cls)}:{inspect.getsourcelines(cls)[1]}"
+
+
+# ------------------------------------------------------------------ declared pair symmetries
+@numba.njit(inline="always")
+def _skew(i, j, xij, yij, r, w, gx, gy, f, c):
+    s = f.rho[j] / f.rho[i]        # not symmetric in i <-> j
+    return (s * gx, s * gy)
+
+
+@numba.njit(inline="always")
+def _balanced(i, j, xij, yij, r, w, gx, gy, f, c):
+    s = f.rho[i] + f.rho[j]        # symmetric: S_ji = -S_ij under grad W -> -grad W
+    return (s * gx, s * gy)
+
+
+@numba.njit(inline="always")
+def _skew_across(i, j, xij, yij, r, w, gx, gy, f, c):
+    s = f.rho[i] + f.rho[j]
+    if f.group[i] != f.group[j]:   # wrong only between the two bodies
+        s = f.rho[j]
+    return (s * gx, s * gy)
+
+
+def pushing(term_name, body, symmetry="antisymmetric", term_gradient="plain"):
+    """A pair term adding m_j S_ij to a_i, S_ij = ``body``, with a declared symmetry."""
+    class Push(PairTerm):
+        name = term_name
+        stage = "interaction"
+        gradient = term_gradient
+        reads = ("m", "rho")
+        accumulates = ("a",)
+        pair_symmetry = symmetry
+        pair_weight = "m"
+        pair = staticmethod(body)
+
+    return Push
+
+
+def two_blocks():
+    g = np.arange(6) * DX
+    X, Y = np.meshgrid(g, g)
+    x = np.column_stack([X.ravel(), Y.ravel()])
+    rho = 1000.0 + np.arange(len(x), dtype=float)
+    return [hydrosph.Body("left", "solid", x, rho=rho),
+            hydrosph.Body("right", "solid", x + [6 * DX, 0.0], rho=rho[::-1].copy())]
+
+
+@pytest.mark.parametrize("symmetry, needs", [("antisymmetric", "the negation"),
+                                             ("symmetric", "the same value")])
+def test_a_wrong_pair_symmetry_is_refused_at_set_up(symmetry, needs):
+    term = pushing("skew_push", _skew, symmetry)
+    with pytest.raises(PluginError) as e:
+        simulation_with(term)
+    msg = str(e.value)
+    assert re.fullmatch(
+        rf"term 'skew_push' \(.*test_contract\.py:\d+\) declares pair_symmetry '{symmetry}', "
+        rf"but its pair body is not: for particles \d+ and \d+ (\(their fields set to distinct "
+        rf"test values\) )?it gives \(\S+, \S+\) one way and \(\S+, \S+\) the other "
+        rf"\({symmetry} needs {needs}\); declare 'mirror' \(the default: called from both "
+        rf"sides\) or fix the body", msg), msg
+    # on a uniform lattice the real rows are alike and s g looks antisymmetric: the distinct
+    # test values show it
+    assert ("(their fields set to distinct test values)" in msg) == (symmetry == "antisymmetric")
+    # the gather loop relies on no symmetry: the same term runs there
+    simulation_with(term, neighbours={"pairs": "gather"}).evaluate()
+
+
+def test_a_wrong_symmetry_shows_on_the_real_fields_where_they_differ():
+    with pytest.raises(PluginError) as e:
+        simulation_with(pushing("skew_push", _skew), bodies=two_blocks())
+    assert "declares pair_symmetry 'antisymmetric'" in str(e.value)
+    assert "distinct test values" not in str(e.value)   # rho differs between the rows
+
+
+def test_a_right_pair_symmetry_passes_and_matches_the_gather_form():
+    term = pushing("balanced_push", _balanced)
+    sims = [simulation_with(term, bodies=two_blocks(), neighbours={"pairs": p})
+            for p in ("half", "gather")]
+    for sim in sims:
+        sim.evaluate()
+    a, b = (s.store.by_id("a") for s in sims)
+    assert np.abs(a).max() > 0
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+
+
+def test_only_the_symmetry_the_driver_relies_on_is_probed():
+    # masked: the body is wrong only between the bodies, where `between` never calls it
+    term = pushing("skew_across", _skew_across)
+    with pytest.raises(PluginError, match="term 'skew_across'"):
+        simulation_with(term, bodies=two_blocks())
+    simulation_with(term, {"skew_across": {"between": [["left", "left"], ["right", "right"]]}},
+                  bodies=two_blocks())
+    # with the KGC-corrected gradient the term is mirrored (called from both sides): no probe
+    term = pushing("skew_corrected", _skew, term_gradient="corrected")
+    sim = simulation_with(term, {"skew_corrected": {}, "kgc": {}})
+    assert not sim.plan.evaluated_once(sim.plan.terms[-1])
+
+
+def test_every_builtin_declared_symmetry_holds(monkeypatch):
+    import hydrosph.engine.checks as passes
+    from hydrosph.testing import evaluate, tiny_case
+
+    probed = []
+    both = passes._both_ways
+    monkeypatch.setattr(passes, "_both_ways", lambda body, *a: probed.append(body) or both(
+        body, *a))
+    case = tiny_case(seed=2, two_bodies=True, fluid=True)
+    terms = {"kgc": {}, "eos": {}, "momentum": {}, "artificial_viscosity": {},
+             "artificial_stress": {}, "repulsion": {"between": [["fluid", "solid"]]},
+             "xsph": {}, "viscosity": {"gradient": "symmetric"},
+             "velocity_gradient": {"gradient": "symmetric"}}
+    sim = evaluate(terms, case.bodies, tau=case.tau)   # in the half-pair engine (default)
+    declared = {c.name for e in sim.registry.terms.values() for c in (e.obj, *e.obj.companions)
+                if c.kind() == "pair" and c.pair_symmetry in ("symmetric", "antisymmetric")}
+    seen = {t.name for t in sim.plan.terms if t.cls.kind() == "pair" and t.cls.pair in probed}
+    assert seen == declared, declared - seen
+
+
+def test_plan_refuses_a_wrong_pair_symmetry_with_exit_2(monkeypatch, capsys, tmp_path):
+    import yaml
+
+    import hydrosph.pluginmanager as pmod
+    from hydrosph.cli import main
+
+    term = pushing("skew_push", _skew)
+    monkeypatch.setattr(pmod, "default_registry", lambda: registry_with(terms=[term]))
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(config(
+        {"skew_push": {}}, case={"type": "rubber_rings"},
+        materials={"rubber": {"type": "elastic_solid", "density": 1000.0,
+                              "shear_modulus": 1e6, "sound_speed": 50.0}})))
+    assert main(["plan", str(path), "--set", "dx=0.004", "--unsafe-dx"]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert len(err) == 1, err     # one line (the progress lines aside)
+    assert err[0].startswith("error: term 'skew_push' (") and \
+        "declares pair_symmetry 'antisymmetric', but its pair body is not" in err[0]
+    assert main(["plan", str(path), "--set", "dx=0.004", "--unsafe-dx",
+                 "--set", "neighbours.pairs=gather"]) == 0
+    capsys.readouterr()
 
 
 def test_plan_compiles_and_reports_a_compile_error_with_exit_2(monkeypatch, capsys, tmp_path):
@@ -394,6 +636,98 @@ def test_a_misspelt_hook_names_the_close_match():
     with pytest.raises(PluginError, match="defines 'hydrosph_register_term', which is not a "
                                           "hydrosph hook; did you mean 'hydrosph_register_terms'"):
         make_plugin_manager(extra_plugins=[Misspelt()], autoload=False)
+
+
+class RegistersNothing:
+    """A plugin object with no hook implementation at all."""
+
+
+class Undecorated:
+    """The register hook without @hydrosph.hookimpl: pluggy never calls it."""
+
+    def hydrosph_register_terms(self, registry):
+        registry.add_term(TooMany)
+
+
+class Forgetful:
+    """A decorated register hook that adds nothing."""
+
+    @hydrosph.hookimpl
+    def hydrosph_register_terms(self, registry):
+        pass
+
+
+class Observer:
+    """Observes the run, registers nothing: not a silent plugin."""
+
+    @hydrosph.hookimpl
+    def hydrosph_run_end(self, simulation, path, status):
+        pass
+
+
+SILENT = ("(plugin '{}' was loaded but registered nothing: does it define {} decorated with "
+          "@hydrosph.hookimpl?)")
+
+
+@pytest.mark.parametrize("plugin", [RegistersNothing(), Undecorated(), Forgetful()])
+def test_an_unknown_term_names_the_plugin_that_registered_nothing(plugin):
+    pm = make_plugin_manager(extra_plugins=[plugin, Observer()], autoload=False)
+    reg = build_registry(pm)
+    name = type(plugin).__name__
+    assert reg.silent_plugins == [name]
+    with pytest.raises(ConfigError) as e:
+        hydrosph.load_config(config({"too_many": {}}), registry=reg)
+    line = [x for x in str(e.value).splitlines() if "terms.too_many" in x][0]
+    assert line.startswith("  terms.too_many: unknown key; allowed keys here: ")
+    assert line.endswith(" " + SILENT.format(name, "hydrosph_register_terms")), line
+    with pytest.raises(ConfigError) as e:
+        hydrosph.load_config(config({}, materials={"s": {"type": "steel"}}), registry=reg)
+    assert SILENT.format(name, "hydrosph_register_materials") in str(e.value)
+    with pytest.raises(ConfigError, match=re.escape(SILENT.format(name, "hydrosph_register_"
+                                                                        "kernels"))):
+        hydrosph.load_config(config({}, kernel={"type": "gauss"}), registry=reg)
+
+
+def test_no_builtin_plugin_registers_nothing():
+    from hydrosph.pluginmanager import default_registry
+
+    reg = default_registry()[1]
+    assert reg.silent_plugins == [] and reg.silent_hint("hydrosph_register_terms") == ""
+    with pytest.raises(ConfigError) as e:
+        hydrosph.load_config(config({"bogus": {}}))
+    assert "registered nothing" not in str(e.value)
+
+
+def test_a_decorated_function_that_is_no_hook_names_the_close_match():
+    class Misnamed:
+        @hydrosph.hookimpl
+        def register_terms(self, registry):
+            pass
+
+    with pytest.raises(PluginError) as e:
+        make_plugin_manager(extra_plugins=[Misnamed()], autoload=False)
+    assert str(e.value).startswith(
+        "plugin 'Misnamed' marks 'register_terms' with @hydrosph.hookimpl, but it is not a "
+        "hydrosph hook; did you mean 'hydrosph_register_terms'? the hooks are: ")
+
+
+def test_validate_names_the_silent_plugin_with_exit_2(monkeypatch, capsys, tmp_path):
+    import yaml
+
+    import hydrosph.pluginmanager as pmod
+    from hydrosph.cli import main
+
+    pm = make_plugin_manager(extra_plugins=[Undecorated()], autoload=False)
+    monkeypatch.setattr(pmod, "default_registry", lambda: (pm, build_registry(pm)))
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(config({"too_many": {}}, case={"type": "rubber_rings"},
+                                          materials={"rubber": {
+                                              "type": "elastic_solid", "density": 1000.0,
+                                              "shear_modulus": 1e6, "sound_speed": 50.0}})))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "terms.too_many: unknown key" in err
+    assert SILENT.format("Undecorated", "hydrosph_register_terms") in err
 
 
 def test_an_entry_point_that_fails_to_import_is_one_line(tmp_path):

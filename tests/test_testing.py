@@ -9,8 +9,8 @@ import pytest
 
 import hydrosph
 from hydrosph.terms import PairTerm, TermParams
-from hydrosph.testing import (DX, H_FACTOR, TermCheck, TinyCase, check_term, evaluate, naive,
-                              tiny_case)
+from hydrosph.testing import (DX, H_FACTOR, TermCheck, TinyCase, base_config, check_term, evaluate,
+                              naive, tiny_case)
 
 
 def continuity_ref(c, pairs):
@@ -182,3 +182,98 @@ def test_importing_hydrosph_testing_does_not_import_pytest():
     code = "import sys, hydrosph.testing; assert 'pytest' not in sys.modules, 'pytest imported'"
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+# --- a wrong pair symmetry, named by check_term -----------------------------------------------
+@numba.njit(inline="always")
+def _skew_once(i, j, xij, yij, r, w, gx, gy, f, c):
+    return (f.rho[j] * gx, f.rho[j] * gy)  # times m_j: skew_push's body, declared antisymmetric
+
+
+class SkewOnce(PairTerm):
+    """SkewPush declared antisymmetric (wrongly): the half-pair engine calls it once per pair."""
+
+    name = "skew_once"
+    stage = "interaction"
+    gradient = "plain"
+    reads = ("m", "rho")
+    accumulates = ("a",)
+    pair_symmetry = "antisymmetric"
+    pair_weight = "m"
+    Params = TermParams
+    pair = staticmethod(_skew_once)
+
+
+class SkewOncePlugin:
+    @staticmethod
+    @hydrosph.hookimpl
+    def hydrosph_register_terms(registry):
+        registry.add_term(SkewOnce)
+
+
+def test_check_term_names_a_wrong_symmetry_declaration(monkeypatch):
+    # the set-up probe refuses it in the half-pair run (the gather run matches the reference)
+    with pytest.raises(AssertionError, match=r"check_term: term 'skew_once' declared "
+                                             r"antisymmetric, is not: term 'skew_once' .* "
+                                             r"declares pair_symmetry 'antisymmetric', but its "
+                                             r"pair body is not: .*\[neighbours.pairs: half\]$"):
+        check_term(SkewOnce, skew_ref, plugins=[SkewOncePlugin()])
+    # without the probe the half-pair results differ, and check_term names the declaration
+    import hydrosph.engine.passes as passes
+
+    monkeypatch.setattr(passes, "check_symmetries", lambda *args: None)
+    with pytest.raises(AssertionError) as e:
+        check_term(SkewOnce, skew_ref, plugins=[SkewOncePlugin()])
+    msg = str(e.value)
+    assert msg.startswith("check_term: term 'skew_once' declared antisymmetric, is not: its "
+                          "pair body matches the reference in the gather loop, not in the "
+                          "half-pair loop"), msg
+    assert "declare 'mirror'" in msg and "field 'a'" in msg and msg.endswith(
+        "[neighbours.pairs: half]")
+
+
+# --- the fluid of the tiny case and the config= override ----------------------------------------
+def test_the_tiny_case_has_a_fluid_material_and_keeps_its_numbers():
+    cfg = base_config({"eos": {}})
+    assert cfg["materials"]["water"]["type"] == "fluid"
+    assert list(cfg["materials"])[:2] == ["solid", "soft"]   # material indices unchanged
+    plain, wet = tiny_case(seed=5, two_bodies=True), tiny_case(seed=5, two_bodies=True, fluid=True)
+    for name in ("x", "v", "rho", "tau", "m"):
+        np.testing.assert_array_equal(getattr(plain, name), getattr(wet, name))
+    assert [b.material for b in wet.bodies] == ["solid", "water"]
+    assert [b.material for b in tiny_case(fluid=True).bodies] == ["water"]
+    assert (wet.material == "water").sum() == len(wet.bodies[1].x)
+    assert set(plain.material) == {"solid", "soft"}
+
+
+def test_check_term_checks_a_fluid_only_term():
+    """eos on the fluid only, with its fluid branch (no tension); continuity on the fluid."""
+    case = tiny_case(seed=3, two_bodies=True, fluid=True)
+    water = case.material == "water"
+
+    def eos_ref(c, grads):
+        return {"p": np.where(water, np.maximum(40.0**2 * (c.rho - 1000.0), 0.0), 0.0)}
+
+    res = check_term("eos", eos_ref, params={"on": ["fluid"], "fluid_min_pressure": 0.0},
+                     case=case, rtol=1e-12)
+    p = res.simulation.store.by_id("p")
+    assert (p[water] == 0).any() and (p[water] > 0).any() and not p[~water].any()
+
+    def continuity_ref(c, grads):
+        return {"drho": np.where(water, naive.continuity(c.x, c.v, c.m, grads.g), 0.0)}
+
+    check_term("continuity", continuity_ref, case=case, rtol=1e-10,
+               params={"on": ["fluid"], "interface_correction": False})
+
+
+def test_check_term_config_replaces_top_level_keys():
+    case = tiny_case(seed=4, two_bodies=True)
+    water = {"type": "fluid", "density": 1000.0, "sound_speed": 20.0}
+    res = check_term("eos", lambda c, g: {"p": 20.0**2 * (c.rho - 1000.0)}, case=case,
+                     config={"materials": {"solid": water, "soft": water},
+                             "neighbours": {"skin": 0.5}}, rtol=1e-12)
+    cfg = res.simulation.config
+    assert set(cfg.materials) == {"solid", "soft"}            # replaced, not merged
+    assert cfg.neighbours.skin == 0.5 and cfg.neighbours.pairs == "half"   # merged with pairs
+    with pytest.raises(ValueError, match="give the terms as params="):
+        check_term("eos", lambda c, g: {}, config={"terms": {"eos": {}}})

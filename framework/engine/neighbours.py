@@ -235,3 +235,15 @@ class NeighbourList:
     def mean_neighbours(self) -> float:
         n = len(self.start) - 1
         return float(self.start[-1]) / max(n, 1)
+
+
+def compile_search(support_radius: float, skin: float) -> None:
+    """Compile (or load from numba's cache) every jitted function of the neighbour search,
+    on four particles: the first step then costs a step, not seconds of compiling after the
+    passes' compile report has ended (positions are float64 (n, 2) arrays, as in a run)."""
+    r = support_radius
+    x = np.array([[0.0, 0.0], [0.5 * r, 0.0], [0.0, 0.5 * r], [3.0 * r, 3.0 * r]])
+    nl = NeighbourList(support_radius, skin)
+    x = np.ascontiguousarray(x[nl.sort_permutation(x)])
+    nl.build(x)
+    nl.needs_rebuild(x)

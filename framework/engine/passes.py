@@ -5,29 +5,28 @@ term may see it), resolves its selection into masks, loads the generated driver
 (:mod:`hydrosph.engine.codegen`) and compiles it for the run's argument types at once - so a plugin
 defect shows when the simulation is set up (``hydrosph plan`` compiles too), never in the
 middle of a run. A driver that does not compile is diagnosed body by body and reported as a
-:class:`~hydrosph.errors.PluginError` naming the term, its file and what is wrong (a body that
-returns the wrong number of values, or does not compile on its own).
+:class:`~hydrosph.errors.PluginError` naming the term, its body's file and line and what is
+wrong (a body that returns the wrong number of values, reads a constant its term does not
+give, or does not compile on its own). A half-pair pass then probes every term it calls once
+per pair: its declared ``pair_symmetry`` must hold (:func:`check_symmetries`).
 """
 
 from __future__ import annotations
 
-import inspect
-import re
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numba
 import numpy as np
-from numba.core import types
 from numba.core.errors import NumbaError
 
 from .codegen import PassSpec, half_columns, load_pass
+from .checks import check_symmetries, diagnose, where
+from .listening import compiling, planned
+from .neighbours import compile_search
 from ..errors import HydrosphError, PluginError
 from ..terms import AFTER_STEP
-
-_ANSI = re.compile(r"\x1b\[[0-9;]*m")
-
 
 @dataclass
 class CompiledPass:
@@ -84,15 +83,20 @@ def compile_plan(plan, selection, kernel, ctx, f=None, nl=None, h: float = 0.0,
     ``half``: the pair passes visit each pair once (:func:`hydrosph.engine.codegen.half_driver`).
 
     With ``f`` (the particle store's fields) and ``nl`` (a neighbour list) every driver is
-    compiled for their types now; without them (``hydrosph validate``) only the constants and
-    selections are checked and nothing is compiled."""
+    compiled for their types now, and the neighbour search's functions too; without them
+    (``hydrosph validate``) only the constants and selections are checked and nothing is
+    compiled."""
     rates, after = [], []
+    planned(len(plan.passes) + 1 if f is not None else 0)
     for p in plan.passes:
         sel = [selection.of_pair_term(t) if p.kind == "pair" else
                (selection.of_particle_term(t), None) for t in p.terms]
         cp = _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, half=half)
         if cp is not None:
             (after if p.stage in AFTER_STEP else rates).append(cp)
+    if f is not None:  # and the neighbour search: the first step must not compile for seconds
+        with compiling("neighbour search"):
+            compile_search(nl.support_radius, nl.skin)
     return rates, after
 
 
@@ -138,6 +142,7 @@ def compile_subset(sub, sels, kernel, ctx, f, nl, h: float, r2max: float,
     """The passes of a :func:`restrict`-ed plan, compiled as drivers over the listed
     ``rows`` (``CompiledPass.rows``; set it again when the rows change)."""
     out = []
+    planned(len(sub.passes))
     for p, sel in zip(sub.passes, sels):
         out.append(_compile_pass(p, sel, sub, kernel, ctx, f, nl, h, r2max, rows=rows))
     return out
@@ -161,6 +166,7 @@ def _compile_pass(p, sel, plan, kernel, ctx, f, nl, h, r2max, rows=None,
         masks += (tuple(r if r is not None else dummy[0] for _, r in sel),)
     cp = CompiledPass(spec, func, source, cached, consts, flat, masks, rows)
     _compile_now(cp, f, nl, h, r2max)
+    check_symmetries(cp, sel, f, h, r2max)
     return cp
 
 
@@ -172,12 +178,19 @@ def _constants(t, ctx) -> dict[str, float]:
         raise
     except Exception as exc:
         raise PluginError(
-            f"term '{t.name}' ({_where(t.cls)}): constants() raised {type(exc).__name__}: "
+            f"term '{t.name}' ({where(t.cls)}): constants() raised {type(exc).__name__}: "
             f"{exc} (a term raises hydrosph.ConfigError for parameters that cannot work)") from exc
+    nulls = [k for k, v in consts.items() if v is None]
+    if nulls:
+        k = nulls[0]
+        raise PluginError(
+            f"term '{t.name}' ({where(t.cls)}): its constants() gives {k} = None (an optional "
+            f"parameter left null?): give terms.{t.config_key}.{k} in the config or a default "
+            f"in constants()")
     bad = [k for k, v in consts.items() if not isinstance(v, (int, float)) or isinstance(v, bool)
            or not str(k).isidentifier()]
     if bad:
-        raise PluginError(f"term '{t.name}' ({_where(t.cls)}): constants() must return "
+        raise PluginError(f"term '{t.name}' ({where(t.cls)}): constants() must return "
                           f"identifier -> number; bad entries: {', '.join(map(str, bad))}")
     return consts
 
@@ -187,11 +200,12 @@ def _compile_now(cp: CompiledPass, f, nl, h: float, r2max: float) -> None:
     compile the same pass at once (the runs of a study) take turns, so none reads a cache
     entry another is still writing."""
     sig = tuple(numba.typeof(a) for a in cp.arguments(f, nl, h, r2max))
+    name = cp.stage + (" (solid sub-step)" if cp.spec.subset else "")
     try:
-        with _cache_lock(cp.cached_file):
+        with compiling(name), _cache_lock(cp.cached_file):
             cp.func.compile(sig)
     except NumbaError as exc:
-        raise PluginError(_diagnose(cp, f, exc)) from None
+        raise PluginError(diagnose(cp, f, exc)) from None
 
 
 @contextmanager
@@ -208,73 +222,3 @@ def _cache_lock(source: Path | None):
             yield
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
-
-
-def _where(cls) -> str:
-    try:
-        lines, first = inspect.getsourcelines(cls)
-        return f"{inspect.getsourcefile(cls)}:{first}"
-    except (OSError, TypeError):
-        return getattr(cls, "__module__", "?")
-
-
-def _first_lines(exc: Exception, n: int = 6) -> str:
-    text = _ANSI.sub("", str(exc)).strip().splitlines()
-    return " | ".join(line.strip() for line in text[:n] if line.strip())
-
-
-def _declared(spec: PassSpec, names) -> str:
-    fields = spec.plan.fields
-    return ", ".join(f"{n} ({fields[n].ncomp})" for n in names) or "nothing"
-
-
-def _diagnose(cp: CompiledPass, f, exc: Exception) -> str:
-    """Find the body that breaks the driver's compilation; one message naming it."""
-    spec = cp.spec
-    ftype = numba.typeof(f)
-    if spec.pass_.kind == "pair":
-        for name in ("w", "dwdr"):
-            problem = _check_body(getattr(spec.kernel, name), (types.float64,) * 2, None)
-            if problem is not None:
-                return f"kernel '{spec.kernel.type}': its `{name}(r, h)` function {problem}"
-    for k, t in enumerate(spec.pass_.terms):
-        const = cp.func.py_func.__globals__[f"_C{k}"](*(cp.consts[k].values() or [0.0]))
-        ctype = numba.typeof(const)
-        if spec.pass_.kind == "pair":
-            body, what = t.cls.pair, "pair"
-            args = (types.intp, types.int64) + (types.float64,) * 6 + (ftype, ctype)
-            names = (*t.cls.writes, *t.cls.overrides, *t.cls.accumulates)
-        else:
-            body, what = t.cls.particle, "particle"
-            args = (types.intp, ftype, ctype)
-            names = spec.outputs(k)
-        problem = _check_body(body, args, spec.ncomp(names))
-        if problem is None and spec.pass_.kind == "pair" and t.cls.finish is not None:
-            n_own = spec.ncomp((*t.cls.writes, *t.cls.overrides))
-            what, names = "finish", (*t.cls.writes, *t.cls.overrides)
-            problem = _check_body(t.cls.finish, (types.intp, types.UniTuple(types.float64, n_own),
-                                                 ftype, ctype), n_own)
-        if problem is not None:
-            return (f"term '{t.name}' ({_where(t.cls)}): its `{what}` function {problem}; it "
-                    f"must return a tuple of floats, the components of "
-                    f"{_declared(spec, names)}, in declaration order")
-    terms = ", ".join(f"'{t.name}'" for t in spec.pass_.terms)
-    return (f"the {spec.pass_.stage} pass (terms {terms}) does not compile: "
-            f"{_first_lines(exc)}")
-
-
-def _check_body(body, args: tuple, expected: int | None) -> str | None:
-    try:
-        body.compile(args)
-    except (NumbaError, TypeError) as exc:
-        return f"does not compile: {_first_lines(exc)}"
-    if expected is None:
-        return None
-    ret = body.overloads[args].signature.return_type
-    if not isinstance(ret, types.BaseTuple):
-        return f"returns a {ret}, not a tuple (write `return (value,)` for one value)"
-    if len(ret) != expected:
-        return f"returns {len(ret)} value(s) where {expected} are declared"
-    if not all(isinstance(e, (types.Float, types.Integer)) for e in ret):
-        return f"returns {ret}, not numbers"
-    return None

@@ -52,7 +52,8 @@ class TinyCase:
     ----------
     bodies : list of hydrosph.Body
         One body ``"a"`` of material ``"solid"``, or ``"a"`` (``"solid"``) and ``"b"``
-        (``"soft"``), the materials of :func:`base_config`.
+        (``"soft"``), the materials of :func:`base_config`; with ``fluid=True`` the last body
+        is of material ``"water"`` (phase fluid) instead.
     x, v : ndarray, shape (n, 2)
         Positions [m] and velocities [m s-1].
     rho : ndarray, shape (n,)
@@ -79,6 +80,12 @@ class TinyCase:
     def n(self) -> int:
         """Number of particles."""
         return len(self.x)
+
+    @property
+    def material(self) -> np.ndarray:
+        """Material name of every particle, in particle-id order (``case.material == "water"``
+        selects the fluid of a ``fluid=True`` case)."""
+        return np.array([b.material for b in self.bodies for _ in range(len(b.x))])
 
     def pairs(self, kgc: bool | str = False, min_det: float = 0.7) -> Pairs:
         """The naive all-pairs geometry ``(xij, r, w, g)``.
@@ -108,7 +115,7 @@ class TinyCase:
 
 
 def tiny_case(n_side: int = 14, seed: int = 0, jitter: float = 0.3,
-              two_bodies: bool = False) -> TinyCase:
+              two_bodies: bool = False, fluid: bool = False) -> TinyCase:
     """A jittered ``n_side`` x ``n_side`` lattice with random velocity, density and stress.
 
     Parameters
@@ -122,6 +129,10 @@ def tiny_case(n_side: int = 14, seed: int = 0, jitter: float = 0.3,
     two_bodies : bool
         Split the block at mid-width into body ``"a"`` (material ``"solid"``, left) and body
         ``"b"`` (material ``"soft"``, right); the arrays follow that order.
+    fluid : bool
+        Make the last body (``"b"`` with ``two_bodies``, else the single ``"a"``) of material
+        ``"water"``, the fluid of :func:`base_config`, to check a fluid term (``on: [fluid]``,
+        a fluid branch of a body). The random state is the same as without it.
 
     Returns
     -------
@@ -142,9 +153,10 @@ def tiny_case(n_side: int = 14, seed: int = 0, jitter: float = 0.3,
         x, v, rho, tau = x[order], v[order], rho[order], tau[order]
         na = int(left.sum())
         bodies = [Body("a", "solid", x[:na].copy(), v[:na].copy(), rho=rho[:na].copy()),
-                  Body("b", "soft", x[na:].copy(), v[na:].copy(), rho=rho[na:].copy())]
+                  Body("b", "water" if fluid else "soft", x[na:].copy(), v[na:].copy(),
+                       rho=rho[na:].copy())]
     else:
-        bodies = [Body("a", "solid", x.copy(), v.copy(), rho=rho.copy())]
+        bodies = [Body("a", "water" if fluid else "solid", x.copy(), v.copy(), rho=rho.copy())]
     return TinyCase(bodies, x, v, rho, tau, rho * DX**2, DX, H_FACTOR * DX)
 
 
@@ -156,14 +168,23 @@ def base_config(terms: dict, **extra) -> dict:
     terms : dict
         ``{term name: params dict}``, as under ``terms:`` in YAML.
     **extra
-        Top-level keys to add or replace (e.g. ``materials=...``, ``probes=...``).
+        Top-level keys to add or replace, whole: ``materials=...`` replaces all three
+        materials (keep the ones the bodies use), ``neighbours={"pairs": "gather"}``,
+        ``probes=...``; nothing is merged below the top level.
 
     Returns
     -------
     dict
-        dx = :data:`DX`; materials ``"solid"`` (elastic, rho0 1000, G 1e6 Pa, c0 50 m/s) and
-        ``"soft"`` (elastic, rho0 800, G 2e5 Pa, c0 30 m/s); cubic spline, h = 1.3 dx; no case
-        (pass bodies). Feed it to :func:`hydrosph.load_config`.
+        dx = :data:`DX`; materials ``"solid"`` (elastic, rho0 1000, G 1e6 Pa, c0 50 m/s),
+        ``"soft"`` (elastic, rho0 800, G 2e5 Pa, c0 30 m/s) and ``"water"`` (fluid, rho0 1000,
+        c0 40 m/s, mu 1e-3 Pa s; the bodies of ``tiny_case(fluid=True)``); cubic spline,
+        h = 1.3 dx; no case (pass bodies). Feed it to :func:`hydrosph.load_config`.
+
+    Examples
+    --------
+    >>> cfg = base_config({"eos": {}}, neighbours={"pairs": "gather"})
+    >>> sorted(cfg["materials"]), cfg["neighbours"]
+    (['soft', 'solid', 'water'], {'pairs': 'gather'})
     """
     cfg = {
         "dx": DX,
@@ -172,6 +193,8 @@ def base_config(terms: dict, **extra) -> dict:
                       "sound_speed": 50.0},
             "soft": {"type": "elastic_solid", "density": 800.0, "shear_modulus": 2e5,
                      "sound_speed": 30.0},
+            "water": {"type": "fluid", "density": 1000.0, "sound_speed": 40.0,
+                      "viscosity": 1e-3},
         },
         "kernel": {"type": "cubic_spline", "h_factor": H_FACTOR},
         "time": {"dt": 1e-5, "t_end": 1e-4},

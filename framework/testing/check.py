@@ -76,7 +76,8 @@ def _resolve(term, plugins):
     if entry is None:
         raise ValueError(
             f"check_term: term {term!r} is not registered; pass the module (or object) with its "
-            f"hydrosph_register_terms hook as plugins=[...]")
+            f"hydrosph_register_terms hook as plugins=[...]"
+            f"{reg.silent_hint('hydrosph_register_terms')}")
     if not isinstance(term, str) and entry.obj is not term:
         raise ValueError(
             f"check_term: the name '{name}' belongs to {entry.obj!r} from plugin "
@@ -160,6 +161,38 @@ def _fields(name: str, cls, sim, expected: dict, rtol: float, atol, allow_zero: 
     return out
 
 
+def _evaluate_with(loop: str, terms: dict, case, reg, pm, config: dict | None):
+    """The case evaluated once with this pair loop; a declared pair symmetry that the set-up
+    probe finds broken (:func:`hydrosph.engine.checks.check_symmetries`) fails the check."""
+    from ..engine.checks import SymmetryError
+
+    extra = dict(config or {})
+    extra["neighbours"] = {**extra.get("neighbours", {}), "pairs": loop}
+    try:
+        return evaluate(terms, case.bodies, tau=case.tau, registry=reg, plugin_manager=pm,
+                        **extra)
+    except SymmetryError as exc:
+        raise AssertionError(f"check_term: term '{exc.term}' declared {exc.symmetry}, is not: "
+                             f"{exc} [neighbours.pairs: {loop}]") from None
+
+
+def _declaration(name: str, sim, loop: str) -> str:
+    """Where the gather loop matched and the half-pair one does not, for a term (or companion)
+    the half-pair driver calls once per pair: the declared symmetry is the cause."""
+    if loop == PAIR_LOOPS[0]:
+        return ""
+    once = [t for t in sim.plan.terms if t.config_key == name and sim.plan.evaluated_once(t)]
+    if not once:
+        return ""
+    t = once[0]
+    sym = t.cls.pair_symmetry
+    return (f"check_term: term '{t.name}' declared {sym}, is not: its pair body matches the "
+            f"reference in the gather loop, not in the half-pair loop, which calls it once per "
+            f"pair and gives row j {'+' if sym == 'symmetric' else '-'}w_i S_ij "
+            f"(pair_symmetry '{sym}'); declare 'mirror' (called from both sides) or fix the "
+            f"body. ")
+
+
 def _momentum(sim) -> tuple[float, int]:
     """Residual ``|sum m a| / sum m |a|`` (worst component) and that component."""
     m, a = sim.store.by_id("m"), sim.store.by_id("a")
@@ -221,7 +254,15 @@ def check_term(term, reference: Callable, *, params: dict | None = None,
         Accept a reference that is zero everywhere (by default that fails: the check would
         pass for a term that does nothing).
     config : dict, optional
-        Top-level config keys passed to :func:`~hydrosph.testing.base_config` (``materials``).
+        Top-level config keys that replace those of :func:`~hydrosph.testing.base_config`,
+        each whole (a shallow ``dict.update``): ``{"materials": {...}}`` replaces all three
+        materials, so name every material the case's bodies use; ``neighbours`` is merged
+        (each run sets its ``pairs``); ``terms`` is refused (use ``params``/``with_terms``).
+        E.g. water for both bodies of ``tiny_case(two_bodies=True)``:
+        ``config={"materials": {"solid": {"type": "fluid", "density": 1000.0,
+        "sound_speed": 50.0}, "soft": {"type": "fluid", "density": 1000.0,
+        "sound_speed": 50.0}}}``. For one fluid body next to a solid, ``tiny_case(fluid=True,
+        two_bodies=True)`` needs no override (material ``"water"``).
 
     Returns
     -------
@@ -232,7 +273,10 @@ def check_term(term, reference: Callable, *, params: dict | None = None,
     ------
     AssertionError
         A field differs from the reference (the message names the term, the field, the worst
-        particle, the error and the pair loop), a reference is zero everywhere, or momentum is not conserved.
+        particle, the error and the pair loop; where only the half-pair loop differs and the
+        term is called there once per pair, it says the declared ``pair_symmetry`` does not
+        hold: "declared antisymmetric, is not"), a reference is zero everywhere, or momentum
+        is not conserved.
     ValueError
         The term is not registered, or ``reference`` misses a field the term produces.
     """
@@ -245,18 +289,19 @@ def check_term(term, reference: Callable, *, params: dict | None = None,
     if conserves_momentum and "a" not in cls.accumulates:
         raise ValueError(f"check_term: term '{name}' does not accumulate 'a'; "
                          f"conserves_momentum needs an acceleration")
+    if "terms" in (config or {}):
+        raise ValueError("check_term: config= sets the other top-level keys; give the terms "
+                         "as params= (the term's) and with_terms= (the others)")
     terms = _terms(name, params, with_terms, kgc)
     min_det = terms.get("kgc", {}).get("min_determinant", 0.7)
     expected = reference(case, case.pairs(gradient, min_det=min_det))
     for loop in PAIR_LOOPS:  # the last one's simulation is reported
-        extra = dict(config or {})
-        extra["neighbours"] = {**extra.get("neighbours", {}), "pairs": loop}
-        sim = evaluate(terms, case.bodies, tau=case.tau, registry=reg, plugin_manager=pm,
-                       **extra)
+        sim = _evaluate_with(loop, terms, case, reg, pm, config)
         try:
             fields = _fields(name, cls, sim, expected, rtol, atol, allow_zero)
         except AssertionError as exc:
-            raise AssertionError(f"{exc} [neighbours.pairs: {loop}]") from None
+            raise AssertionError(f"{_declaration(name, sim, loop)}{exc} "
+                                 f"[neighbours.pairs: {loop}]") from None
     report = TermCheck(name, gradient, simulation=sim, fields=fields)
     if "a" in cls.accumulates:
         report.momentum_residual, k = _momentum(sim)
