@@ -106,7 +106,8 @@ class TimeConfig(Strict):
 
 
 class OutputConfig(Strict):
-    every: float = Field(gt=0, description="interval between full particle frames [s]")
+    every: float = Field(gt=0, description="interval between full particle frames [s] (and a "
+                         "frame at t_end when it is not a multiple of this)")
     probe_every: float | None = Field(
         None, gt=0, description="interval between probe samples [s]; null = every step")
     precision: Literal["float64", "float32"] = Field(
@@ -207,7 +208,8 @@ class RunConfigBase(Strict):
                 ("time.integrator", "integrator", self.time.integrator, reg.integrators)):
             if name not in table:
                 raise field_error(where, f"unknown {kind} {name!r}; available: "
-                                         f"{', '.join(sorted(table))}")
+                                         f"{', '.join(sorted(table))}"
+                                         f"{reg.silent_hint(f'hydrosph_register_{kind}s')}")
         if self.time.solid_substeps == "auto" and not self.subcycles_solids:
             raise field_error("time.solid_substeps", f"'auto' needs a multi-rate integrator "
                               f"(the {self.time.integrator!r} integrator steps every particle "
@@ -426,7 +428,7 @@ def format_validation_error(exc: ValidationError, model, source: str, raw=None) 
         if err["type"] == "extra_forbidden":
             _, allowed = _describe(model, loc)
             hint = f"; allowed keys here: {', '.join(allowed)}" if allowed else ""
-            lines.append(f"  {where}: unknown key{hint}")
+            lines.append(f"  {where}: unknown key{hint}{_silent_plugins(model, loc, err)}")
             continue
         if err["type"] == "missing":
             desc, _ = _describe(model, loc)
@@ -435,8 +437,28 @@ def format_validation_error(exc: ValidationError, model, source: str, raw=None) 
         given = err.get("input")
         shown = "" if isinstance(given, (dict, list)) or given is None else f" (got {given!r})"
         desc, _ = _describe(model, loc)
-        lines.append(f"  {where}: {msg}{shown}" + (f"; expected: {desc}" if desc else ""))
+        lines.append(f"  {where}: {msg}{shown}{_silent_plugins(model, loc, err)}"
+                     + (f"; expected: {desc}" if desc else ""))
     return "\n".join(lines)
+
+
+#: the register hook behind each section whose keys (terms) or type tags (materials, case)
+#: are names of plugin objects
+_SECTION_HOOK = {"terms": "hydrosph_register_terms", "materials": "hydrosph_register_materials",
+                 "case": "hydrosph_register_cases"}
+
+
+def _silent_plugins(model, loc: tuple, err: dict) -> str:
+    """For an unknown term name or material/case type: the registry's note on the plugins that
+    were loaded but registered nothing (their hook undecorated or misnamed), else ''."""
+    reg = getattr(model, "_registry", None)
+    hook = _SECTION_HOOK.get(loc[0]) if loc else None
+    if reg is None or hook is None:
+        return ""
+    unknown_term = err["type"] == "extra_forbidden" and loc[0] == "terms" and len(loc) == 2
+    unknown_type = err["type"] in ("union_tag_invalid", "literal_error") and loc[0] != "terms" \
+        and (err["type"] == "union_tag_invalid" or loc[-1] == "type")
+    return reg.silent_hint(hook) if unknown_term or unknown_type else ""
 
 
 def validate_config(raw: dict, registry: Registry, source: str = "config"):

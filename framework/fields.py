@@ -33,6 +33,11 @@ class FieldSpec:
     rate_of : for accumulators that are time derivatives, the state field they integrate.
     output_name : name of the netCDF variable when the field is written per frame (default: the
         field name); the core fields use descriptive names (``x`` is ``position``).
+    solid_stress : the field holds the deviatoric stress a solid carries (components xx, xy,
+        yy; plane strain, zz = -(xx + yy)): ``tau`` of the paper's solid, a total-Lagrangian
+        solid's deviatoric Cauchy stress. It is written to every frame of a run whose plan
+        produces it (as the defaults are), and the von Mises stress of ``hydrosph export`` and
+        ``plot`` is computed from the sum of such fields (:func:`frame_output`).
     """
 
     name: str
@@ -43,6 +48,7 @@ class FieldSpec:
     dtype: str = "float64"
     rate_of: str | None = None
     output_name: str = ""
+    solid_stress: bool = False
 
     @property
     def variable(self) -> str:
@@ -69,7 +75,8 @@ COMPONENT_DIMS = {SPACE: "space", SYM2: "component", TENSOR2: "tensor_component"
 FLUID, SOLID, WALL = 0, 1, 2
 PHASES = ("fluid", "solid", "wall")
 
-#: Fields written to every output frame; ``output.fields`` in the config adds more.
+#: Fields written to every output frame; ``output.fields`` in the config adds more (and so does
+#: a term that produces a ``solid_stress`` field: :func:`frame_output`).
 DEFAULT_OUTPUT = ("x", "v", "rho", "p", "tau")
 
 #: Fields the framework itself owns. Physics plugins add theirs (``L``, ``grad_v``, ``R``...).
@@ -79,7 +86,7 @@ CORE_FIELDS = (
     FieldSpec("x0", "m", "initial (reference) position", SPACE, role="state"),
     FieldSpec("rho", "kg m-3", "density", role="state", output_name="density"),
     FieldSpec("tau", "Pa", "deviatoric stress tau", SYM2, role="state",
-              output_name="deviatoric_stress"),
+              output_name="deviatoric_stress", solid_stress=True),
     FieldSpec("m", "kg", "particle mass", role="state"),
     FieldSpec("rho0", "kg m-3", "reference density of the material", role="state"),
     FieldSpec("c0", "m s-1", "reference sound speed of the material", role="state"),
@@ -140,3 +147,11 @@ def core_catalogue() -> FieldCatalogue:
     for spec in CORE_FIELDS:
         cat.add(spec)
     return cat
+
+
+def frame_output(catalogue: FieldCatalogue, produced, extra=()) -> list[str]:
+    """The fields written to every frame: :data:`DEFAULT_OUTPUT`, every ``solid_stress`` field
+    that an enabled term produces (``produced``: ``Plan.produced()``), then ``extra`` (the
+    config's ``output.fields``), each once."""
+    stress = [n for n, spec in catalogue.specs.items() if spec.solid_stress and n in produced]
+    return list(dict.fromkeys((*DEFAULT_OUTPUT, *stress, *extra)))

@@ -75,12 +75,15 @@ class TermParams(Params):
     between: list[tuple[str, str]] | None = Field(
         None,
         description="pair terms only: act only between these (body, material or phase) name "
-        "pairs, in both orders; null = the term's default (usually between all particles)",
+        "pairs, in both orders (body:NAME, material:NAME, phase:NAME say which; a name must "
+        "select some particle, and must not mean two different sets); null = the term's "
+        "default (usually between all particles)",
     )
     on: list[str] | None = Field(
         None,
         description="act only on (write or add to) the particles of these bodies, materials or "
-        "phases (fluid, solid, wall); null = the term's default (usually all)",
+        "phases (fluid, solid, wall; body:NAME, material:NAME, phase:NAME say which); null = "
+        "the term's default (usually all)",
     )
     gradient: Literal["default", "plain", "corrected", "symmetric"] = Field(
         "default",

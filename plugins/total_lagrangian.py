@@ -12,6 +12,8 @@ displacement fields are reproduced exactly at every particle, surface included
     F_i   = sum_j V_j (x_j - x_i) (x) B_i grad W(X_ij)              (deformation gradient)
     E     = (F^T F - I) / 2,   S = lambda tr(E) I + 2 mu E,   P = F S   (Saint Venant-Kirchhoff,
                                                                      plane strain; stage boundary)
+    sigma = P F^T / J,  sigma_zz = lambda tr(E) / J,  J = det F    (Cauchy stress, for the output:
+    tau_tl = sigma - tr(sigma) I / 3 (xx, xy, yy)                   the solid's von Mises stress)
     dv_i/dt = sum_j V_j / rho0_i (P_i B_i + P_j B_j) grad W(X_ij)    (stage interaction)
               + hourglass control (after Ganzenmueller 2015, parameter ``hourglass``, below)
 
@@ -26,7 +28,9 @@ recomputed each evaluation from x0, at the cost of a few operations per solid pa
 the initial support whose current distance exceeds the support 2h drops out of B, F and the
 force together - on a regular lattice with h = 1.3 dx from about 16 % strain on - so the form is
 meant for elastic strains, not fracture. The solid's ``rho`` (continuity) and ``p`` (EOS) still
-serve the fluid-solid pairs (Eq 12, 31).
+serve the fluid-solid pairs (Eq 12, 31). Its stress is not ``tau`` (which stays zero): the
+deviatoric Cauchy stress ``tau_tl`` is written to every frame (``deviatoric_stress_tl``), and
+``hydrosph export`` and ``plot`` take the solid's von Mises stress from it.
 """
 
 import math
@@ -35,7 +39,7 @@ import numba
 from pydantic import Field
 
 from hydrosph.errors import ConfigError
-from hydrosph.fields import TENSOR2, FieldSpec
+from hydrosph.fields import SYM2, TENSOR2, FieldSpec
 from hydrosph.pluginmanager import hookimpl
 from hydrosph.plugins.kernels import cubic_dwdr, cubic_w, wendland_dwdr, wendland_w
 from hydrosph.terms import PairTerm, PlanContext, TermParams
@@ -98,8 +102,9 @@ def _stress_pair(i, j, xij, yij, r, w, gx, gy, f, c):
     tx = B[i, 0] * g0x + B[i, 1] * g0y
     ty = B[i, 2] * g0x + B[i, 3] * g0y
     v = f.m[j] / f.rho0[j]
-    # F_ab = sum_j V_j (x_j - x_i)_a (B_i grad W)_b; xij = x_i - x_j
-    return (-xij * tx * v, -xij * ty * v, -yij * tx * v, -yij * ty * v, 0.0, 0.0, 0.0, 0.0)
+    # F_ab = sum_j V_j (x_j - x_i)_a (B_i grad W)_b; xij = x_i - x_j (PK1, tau_tl: in finish)
+    return (-xij * tx * v, -xij * ty * v, -yij * tx * v, -yij * ty * v, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0)
 
 
 @numba.njit(inline="always")
@@ -120,9 +125,17 @@ def _stress_finish(i, s, f, c):
     s00 = tr + 2.0 * mu * e00                        # S = lambda tr(E) I + 2 mu E
     s01 = 2.0 * mu * e01
     s11 = tr + 2.0 * mu * e11
-    return (f00, f01, f10, f11,                      # P = F S
-            f00 * s00 + f01 * s01, f00 * s01 + f01 * s11,
-            f10 * s00 + f11 * s01, f10 * s01 + f11 * s11)
+    p00 = f00 * s00 + f01 * s01                      # P = F S
+    p01 = f00 * s01 + f01 * s11
+    p10 = f10 * s00 + f11 * s01
+    p11 = f10 * s01 + f11 * s11
+    det = f00 * f11 - f01 * f10                      # J; an inverted particle shows no stress
+    inv = 1.0 / det if det > 0.0 else 0.0
+    c00 = (p00 * f00 + p01 * f01) * inv              # sigma = P F^T / J, sigma_zz = S_zz / J
+    c01 = (p00 * f10 + p01 * f11) * inv
+    c11 = (p10 * f10 + p11 * f11) * inv
+    mean = (c00 + c11 + tr * inv) / 3.0
+    return (f00, f01, f10, f11, p00, p01, p10, p11, c00 - mean, c01, c11 - mean)
 
 
 @numba.njit(inline="always")
@@ -202,9 +215,12 @@ class TotalLagrangianStress(_TotalLagrangianTerm):
     name = "total_lagrangian_stress"
     stage = "boundary"
     reads = ("x", "x0", "B0", "m", "rho0", "c0", "G", "group")
-    writes = ("F", "PK1")
+    writes = ("F", "PK1", "tau_tl")
     fields = (FieldSpec("F", "1", "deformation gradient", TENSOR2),
-              FieldSpec("PK1", "Pa", "first Piola-Kirchhoff stress", TENSOR2))
+              FieldSpec("PK1", "Pa", "first Piola-Kirchhoff stress", TENSOR2),
+              FieldSpec("tau_tl", "Pa", "deviatoric Cauchy stress of the total-Lagrangian "
+                        "solid, dev(P F^T / J) (plane strain, zz = -(xx + yy))", SYM2,
+                        output_name="deviatoric_stress_tl", solid_stress=True))
     pair = staticmethod(_stress_pair)
     finish = staticmethod(_stress_finish)
 

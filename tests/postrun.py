@@ -1,6 +1,7 @@
 """Tiny runs shared by the tests of ``export``, ``plot`` and ``status`` (made once per test
-session, in a temporary folder): the rubber rings (solids only, 256 particles, 3 frames) and the
-elastic plate (water, an elastic plate and walls, 3,627 particles, 3 frames)."""
+session, in a temporary folder): the rubber rings (solids only, 256 particles, 3 frames), the
+elastic plate (water, an elastic plate and walls, 3,627 particles, 3 frames) and the
+total-Lagrangian gate bending under the water (3 frames, 4 ms)."""
 
 import atexit
 import functools
@@ -16,6 +17,9 @@ TINY = {
               ["dx=0.004", "time.dt=5e-7", "time.t_end=2e-6", "output.every=1e-6"]),
     "plate": ("configs/elastic_plate_impact.yaml",
               ["dx=0.004", "time.t_end=1e-5", "output.every=5e-6", "output.probe_every=5e-6"]),
+    # the total-Lagrangian gate under the water's load, 4 ms (800 multi-rate steps)
+    "gate_tl": ("configs/elastic_gate_tl_ic.yaml",
+                ["dx=0.0025", "time.t_end=4e-3", "output.every=2e-3", "output.probe_every=1e-3"]),
 }
 
 

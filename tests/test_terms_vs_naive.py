@@ -149,7 +149,8 @@ def test_repulsion_matches_naive_and_forces_are_equal_and_opposite():
     bodies[1].x = bodies[1].x + shift
     x = np.concatenate([bodies[0].x, bodies[1].x])
     na = bodies[0].n
-    sim = evaluate({"repulsion": {"between": [["solid", "soft"]]}}, bodies)
+    # material "solid" (body a; both bodies are of phase solid, so plain "solid" is ambiguous)
+    sim = evaluate({"repulsion": {"between": [["material:solid", "soft"]]}}, bodies)
     m = sim.store.arrays["m"]
     c0 = sim.store.arrays["c0"]
     mask = np.zeros((len(x), len(x)), bool)

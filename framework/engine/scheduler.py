@@ -50,6 +50,9 @@ class Plan:
     corrector: str | None = None
     #: a sub-plan's restriction (e.g. "the solid bodies"), shown instead of each term's own
     within: str | None = None
+    #: how the names of the terms' ``on`` / ``between`` resolved over a run's bodies, a line
+    #: per term (``hydrosph.runs.selection.Selection.explain``; set by the simulation)
+    names: tuple[str, ...] = ()
 
     @property
     def terms(self) -> tuple[ActiveTerm, ...]:
@@ -107,6 +110,10 @@ class Plan:
                 via = f" [with {t.config_key}]" if t.config_key != t.name else ""
                 lines.append(f"     - {t.name}{eq}{via}: " + "; ".join(
                     self._describe(t, p.kind, enabled, pairs)))
+        if self.names:
+            lines.append("  names in on/between (body, material or phase; say which with "
+                         "body:, material:, phase:):")
+            lines.extend(f"     - {line}" for line in self.names)
         if integrated:
             lines.append("  integrated: " + ", ".join(f"{s} <- {r}" for s, r in integrated))
         return "\n".join(lines)

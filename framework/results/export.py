@@ -11,8 +11,10 @@ vertex cell each. ``frames.pvd`` is only the list of those files with their simu
     Point data: every per-frame variable under its netCDF name; vectors (dimension ``space``)
     padded to 3 components with z = 0 (``position``, ``velocity``, ...); tensors as one scalar
     array per component, ``deviatoric_stress_xx``, ``deviatoric_stress_xy``,
-    ``deviatoric_stress_yy`` (``grad_v_yx`` ...); ``von_mises`` (plane strain, computed from
-    ``deviatoric_stress`` by :func:`hydrosph.results.postprocess.von_mises`); the static ``mass`` and
+    ``deviatoric_stress_yy`` (``grad_v_yx`` ...); ``von_mises`` (plane strain, computed by
+    :func:`hydrosph.results.postprocess.frame_von_mises` from the stress each solid carries:
+    ``deviatoric_stress`` of the paper's solid, ``deviatoric_stress_tl`` of the total-Lagrangian
+    one; left out when the run holds neither, e.g. water alone); the static ``mass`` and
     ``fixed``; the integer labels ``body_id``, ``material_id``, ``phase_id`` and ``probe_id``
     (the probe's index, -1 for the other particles). Field data: ``TimeValue`` (ParaView's
     time of a single file) and one one-element integer array per label, ``body:NAME``,
@@ -37,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .postprocess import nearest, prepare_dir, run_labels, von_mises
+from .postprocess import frame_von_mises, nearest, prepare_dir, run_labels
 
 #: files a previous export wrote (removed first with ``overwrite=True``; nothing else is)
 OWN_FILES = ("frame_*.vtu", "probes_*.vtu", "frames.pvd", "probes.pvd", "labels.json")
@@ -63,7 +65,7 @@ def frame_variables(ds) -> list[str]:
 
 def frame_point_data(ds, k: int) -> dict[str, np.ndarray]:
     """Point data of frame ``k``: vectors padded to 3, tensors one scalar per component,
-    ``von_mises`` from ``deviatoric_stress``."""
+    ``von_mises`` from the solids' stresses (:func:`~hydrosph.results.postprocess.frame_von_mises`)."""
     out = {}
     for name in frame_variables(ds):
         var = ds[name]
@@ -75,8 +77,9 @@ def frame_point_data(ds, k: int) -> dict[str, np.ndarray]:
         else:
             for j, comp in enumerate(ds[var.dims[2]].values):
                 out[f"{name}_{comp}"] = np.ascontiguousarray(values[:, j])
-    if "deviatoric_stress" in ds:
-        out["von_mises"] = von_mises(ds["deviatoric_stress"].isel(time=k).values)
+    vm = frame_von_mises(ds, k)
+    if vm is not None:
+        out["von_mises"] = vm
     return out
 
 

@@ -43,6 +43,36 @@ def von_mises(tau: np.ndarray) -> np.ndarray:
     zz = -(xx + yy)
     return np.sqrt(1.5 * (xx * xx + yy * yy + zz * zz + 2.0 * xy * xy))
 
+
+def stress_variables(ds) -> list[str]:
+    """The per-frame variables that hold a solid's deviatoric stress (xx, xy, yy): those the
+    run marks ``solid_stress`` (``deviatoric_stress`` of the paper's solid, ``deviatoric_stress_tl``
+    of the total-Lagrangian one, a plugin's own), or ``deviatoric_stress`` in a file written
+    before the mark. Empty when none of them evolves: a total-Lagrangian run written before its
+    solid's stress was (``tau`` alone, and no ``tau <- dtau`` in the ``integrated:`` line of the
+    run's plan, so it is zero)."""
+    names = [n for n, v in ds.data_vars.items()
+             if v.dims[:2] == ("time", "particle") and "solid_stress" in v.attrs]
+    if not names and "deviatoric_stress" in ds:
+        names = ["deviatoric_stress"]
+    if names == ["deviatoric_stress"]:
+        lines = [ln for ln in str(ds.attrs.get("plan", "")).splitlines()
+                 if ln.strip().startswith("integrated:")]
+        if lines and "tau <-" not in lines[0]:
+            return []
+    return names
+
+
+def frame_von_mises(ds, k: int) -> np.ndarray | None:
+    """The von Mises stress [Pa] of every particle in frame ``k``, from the deviatoric stress
+    its solid carries (the sum of :func:`stress_variables`: a particle has one of them, the
+    others are zero there); None when the run holds no evolving solid stress."""
+    names = stress_variables(ds)
+    if not names:
+        return None
+    return von_mises(sum(ds[n].isel(time=k).values.astype(float) for n in names))
+
+
 def prepare_dir(out_dir: str | Path, overwrite: bool, what: str = "export",
                 empty: bool = True) -> Path:
     """Create ``out_dir`` (and its parents) or accept an existing folder.

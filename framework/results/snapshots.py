@@ -8,10 +8,18 @@ Which particles each ``field`` colours (walls are always drawn grey, without a c
     [m s-1], ``density`` [kg m-3].
 ``von_mises``
     the solids by their von Mises stress (plane strain, :func:`hydrosph.results.postprocess.von_mises`
-    from ``deviatoric_stress``); the fluid by ``fluid`` (``pressure`` or ``speed``, a second
-    colour scale in blues) or in plain light blue (``fluid="none"``).
+    of the stress each solid carries: ``deviatoric_stress`` of the paper's solid,
+    ``deviatoric_stress_tl`` of the total-Lagrangian one); the fluid by ``fluid`` (``pressure``
+    or ``speed``, a second colour scale in blues) or in plain light blue (``fluid="none"``).
+``displacement``
+    the fluid and the solids by |x - x0| [m], x0 the position in the first frame (t = 0).
 ``body``
     every body that is not a wall in its own colour, named on the colour bar.
+
+``deformed=SCALE`` (``hydrosph plot --deformed SCALE``) draws the deformed shape of the solids,
+magnified: each solid particle at x0 + SCALE (x - x0), coloured by ``field`` (von Mises stress,
+displacement magnitude - the true one, not magnified - or any other), over the undeformed solids
+as grey rings; the fluid and the walls are drawn faint, where they are.
 
 Each particle is a disc of area dx^2 (its volume per unit depth; diameter 1.13 dx) at the
 figure's scale (equal aspect, the axes sized to the particles' extent over the frames drawn), so
@@ -31,14 +39,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .postprocess import nearest, prepare_dir, run_labels, von_mises
+from .postprocess import frame_von_mises, nearest, prepare_dir, run_labels, stress_variables
 
-FIELDS = ("pressure", "von_mises", "speed", "density", "body")
+FIELDS = ("pressure", "von_mises", "speed", "density", "displacement", "body")
 FLUID_FIELDS = ("pressure", "speed", "none")
-WALL_GREY, PLAIN_FLUID = "#b0b0b0", "#9ecae1"
-_UNITS = {"pressure": "Pa", "von_mises": "Pa", "speed": "m s-1", "density": "kg m-3"}
+WALL_GREY, PLAIN_FLUID, UNDEFORMED = "#b0b0b0", "#9ecae1", "#505050"
+_UNITS = {"pressure": "Pa", "von_mises": "Pa", "speed": "m s-1", "density": "kg m-3",
+          "displacement": "m"}
 _NAMES = {"pressure": "pressure", "von_mises": "von Mises stress", "speed": "speed",
-          "density": "density"}
+          "density": "density", "displacement": "displacement"}
 
 
 def pyplot():
@@ -59,7 +68,10 @@ def field_values(ds, field: str, k: int) -> np.ndarray:
     if field == "speed":
         return np.hypot(*np.moveaxis(ds["velocity"].isel(time=k).values, -1, 0))
     if field == "von_mises":
-        return von_mises(ds["deviatoric_stress"].isel(time=k).values)
+        return frame_von_mises(ds, k)
+    if field == "displacement":
+        u = ds["position"].isel(time=k).values - ds["position"].isel(time=0).values
+        return np.hypot(u[:, 0], u[:, 1])
     return ds[{"pressure": "pressure", "density": "density"}[field]].isel(time=k).values
 
 
@@ -75,6 +87,17 @@ class Layer:
     label: str = ""
     ticks: tuple = ()               # categorical colour bar (body): (positions, names)
     values: np.ndarray | None = None  # fixed values (body ids); else field_values per frame
+    alpha: float = 1.0
+    scale: float | None = None      # the deformed shape: x0 + scale (x - x0), x0 of frame 0
+    undeformed: bool = False        # drawn where the particles are in frame 0, as rings
+
+    def positions(self, ds, k: int) -> np.ndarray:
+        """Where the layer's particles are drawn in frame ``k`` [m]."""
+        pos = ds["position"].isel(time=k).values[self.mask]
+        if self.scale is None and not self.undeformed:
+            return pos
+        x0 = ds["position"].isel(time=0).values[self.mask]
+        return x0 if self.undeformed else x0 + self.scale * (pos - x0)
 
     def frame(self, ds, k: int) -> np.ndarray | None:
         if self.field is None:
@@ -107,27 +130,35 @@ def _label(ds, field: str, what: str = "") -> str:
     return f"{what}{_NAMES[field]} [{units}]"
 
 
-def layers(ds, field: str, frames, fluid: str = "pressure", vrange=None) -> list[Layer]:
-    """The layers of a picture, walls first (grey), then the fluid, then the solids."""
+def _body_layer(ds, mask: np.ndarray) -> Layer:
+    """The particles ``mask`` coloured by body, each body of them named on the colour bar."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
+    ids, names = run_labels(ds)["body"]
+    keep = sorted(set(ids[mask].tolist()))
+    cols = [f"C{j % 10}" for j in range(len(keep))]
+    index = np.full(len(names), -1)
+    index[keep] = np.arange(len(keep))
+    norm = BoundaryNorm(np.arange(len(keep) + 1) - 0.5, len(keep))
+    return Layer(mask, "body", cmap=ListedColormap(cols), norm=norm, label="body",
+                 ticks=(list(range(len(keep))), [names[j] for j in keep]), values=index[ids])
+
+
+def layers(ds, field: str, frames, fluid: str = "pressure", vrange=None,
+           deformed: float | None = None) -> list[Layer]:
+    """The layers of a picture, walls first (grey), then the fluid, then the solids; with
+    ``deformed``, the magnified deformed shape of the solids (:func:`deformed_layers`)."""
     if field not in FIELDS:
         raise InputError(f"plot: unknown field {field!r}; choose one of {', '.join(FIELDS)}")
     if fluid not in FLUID_FIELDS:
         raise InputError(f"plot: --fluid {fluid!r}; choose one of {', '.join(FLUID_FIELDS)}")
+    if deformed is not None:
+        return deformed_layers(ds, field, frames, deformed, vrange)
     phase = ds["phase"].values.astype(str)
     wall, solid, liquid = phase == "wall", phase == "solid", phase == "fluid"
     out = [Layer(wall)] if wall.any() else []
     if field == "body":
-        ids, names = run_labels(ds)["body"]
-        keep = sorted(set(ids[~wall].tolist()))
-        cols = [f"C{j % 10}" for j in range(len(keep))]
-        index = np.full(len(names), -1)
-        index[keep] = np.arange(len(keep))
-        norm = BoundaryNorm(np.arange(len(keep) + 1) - 0.5, len(keep))
-        return out + [Layer(~wall, "body", cmap=ListedColormap(cols), norm=norm, label="body",
-                            ticks=(list(range(len(keep))), [names[j] for j in keep]),
-                            values=index[ids])]
+        return out + [_body_layer(ds, ~wall)]
     if field != "von_mises":
         scale = liquid if liquid.any() else ~wall  # the solids' own EOS pressure is another scale
         return out + [Layer(~wall, field, cmap=_CMAPS[field], label=_label(ds, field),
@@ -145,19 +176,45 @@ def layers(ds, field: str, frames, fluid: str = "pressure", vrange=None) -> list
                         "solid "), norm=_range(ds, "von_mises", solid, frames, vrange))]
 
 
+def deformed_layers(ds, field: str, frames, scale: float, vrange=None) -> list[Layer]:
+    """The deformed shape: walls and fluid faint where they are, the solids as grey rings where
+    they started, then the solids at x0 + ``scale`` (x - x0) coloured by ``field``."""
+    if not (np.isfinite(scale) and scale > 0):
+        raise InputError(f"plot: --deformed {scale:g}: give a magnification SCALE > 0, "
+                         f"finite (e.g. 10: displacements drawn 10 times larger)")
+    phase = ds["phase"].values.astype(str)
+    wall, solid, liquid = phase == "wall", phase == "solid", phase == "fluid"
+    if not solid.any():
+        raise InputError("plot: --deformed draws the deformed shape of the solids, and this run "
+                         "has none; leave --deformed out")
+    out = [Layer(m, color=c, alpha=0.35) for m, c in ((wall, WALL_GREY), (liquid, PLAIN_FLUID))
+           if m.any()]
+    out.append(Layer(solid, color=UNDEFORMED, alpha=0.8, undeformed=True))
+    if field == "body":
+        top = _body_layer(ds, solid)
+    else:
+        if field == "von_mises":
+            _check_stress(ds)
+        top = Layer(solid, field, cmap=_CMAPS.get(field, "inferno"),
+                    label=_label(ds, field, "solid "),
+                    norm=_range(ds, field, solid, frames, vrange))
+    top.scale = scale
+    return out + [top]
+
+
 def _check_stress(ds) -> None:
-    """Refuse a von Mises picture of a stress the run does not evolve: no ``tau <- dtau`` in
-    the ``integrated:`` line of the run's plan (``hydrosph plan``)."""
-    lines = [ln for ln in str(ds.attrs.get("plan", "")).splitlines()
-             if ln.strip().startswith("integrated:")]
-    if lines and "tau <-" not in lines[0]:
+    """Refuse a von Mises picture of a run that holds no evolving stress of its solids
+    (:func:`~hydrosph.results.postprocess.stress_variables`), rather than draw it as zero."""
+    if not stress_variables(ds):
         raise InputError("plot: this run does not integrate the deviatoric stress tau (its plan "
-                         "has no `tau <- dtau`; e.g. a total-Lagrangian solid keeps its stress "
-                         "in PK1), so the von Mises stress would show as zero; choose --field "
-                         "pressure, speed, density or body")
+                         "has no `tau <- dtau`) and holds no other stress of its solids (a "
+                         "total-Lagrangian run written before hydrosph wrote their "
+                         "deviatoric_stress_tl), so the von Mises stress would show as zero; run "
+                         "it again, or choose --field pressure, speed, density, displacement or "
+                         "body")
 
 
-_CMAPS = {"pressure": "turbo", "speed": "viridis", "density": "cividis"}
+_CMAPS = {"pressure": "turbo", "speed": "viridis", "density": "cividis", "displacement": "viridis"}
 
 
 def _blues():
@@ -173,12 +230,17 @@ def _blues():
 DISC_AREA = 4.0 / np.pi
 
 
-def extent(ds, frames, margin: float = 4.0) -> tuple[float, float, float, float]:
+def extent(ds, frames, margin: float = 4.0, lys=()) -> tuple[float, float, float, float]:
     """(x0, x1, y0, y1) of the particles that are no wall over ``frames``, ``margin`` dx
-    around (the walls nearby show; a long empty tank does not)."""
+    around (the walls nearby show; a long empty tank does not), and of the deformed shape of
+    the layers ``lys`` that magnify it."""
     dx = float(ds.attrs["dx"])
     keep = ds["phase"].values.astype(str) != "wall"
     pos = _positions(ds, frames, keep if keep.any() else np.ones_like(keep))
+    shown = [ly.positions(ds, k) for ly in lys if ly.scale is not None for k in frames]
+    if shown:
+        pos = np.concatenate([pos, *shown])
+        pos = pos[np.isfinite(pos).all(axis=1)]
     (x0, y0), (x1, y1) = pos.min(axis=0), pos.max(axis=0)
     d = margin * dx
     return x0 - d, x1 + d, y0 - d, y1 + d
@@ -190,10 +252,10 @@ def _positions(ds, frames, keep=slice(None)) -> np.ndarray:
     return pos[np.isfinite(pos).all(axis=1)]
 
 
-def _box(ds, frames, box=None) -> tuple[float, float, float, float]:
-    """``box`` checked, or the :func:`extent` of ``frames``."""
+def _box(ds, frames, box=None, lys=()) -> tuple[float, float, float, float]:
+    """``box`` checked, or the :func:`extent` of ``frames`` (and of the layers ``lys``)."""
     if box is None:
-        return extent(ds, frames)
+        return extent(ds, frames, lys=lys)
     x0, x1, y0, y1 = map(float, box)
     if not (x1 > x0 and y1 > y0):
         raise InputError(f"plot: --extent {x0:g} {x1:g} {y0:g} {y1:g}: give X0 < X1 and "
@@ -267,16 +329,19 @@ def layout(plt, box, n: int, ncbar: int, grid: bool) -> Layout:
 
 def draw(ax, ds, layer_list, k: int, size: float) -> list:
     """Scatter every layer of frame ``k``; ``size`` is the marker area [points^2]."""
-    pos = ds["position"].isel(time=k).values
     out = []
     for layer in layer_list:
-        p = pos[layer.mask]
+        p = layer.positions(ds, k)
         values = layer.frame(ds, k)
-        if values is None:
-            out.append(ax.scatter(p[:, 0], p[:, 1], s=size, c=layer.color, linewidths=0))
+        if values is None and layer.undeformed:   # an outline: rings, not discs
+            out.append(ax.scatter(p[:, 0], p[:, 1], s=size, facecolors="none",
+                                  edgecolors=layer.color, linewidths=0.6, alpha=layer.alpha))
+        elif values is None:
+            out.append(ax.scatter(p[:, 0], p[:, 1], s=size, c=layer.color, linewidths=0,
+                                  alpha=layer.alpha))
         else:
             out.append(ax.scatter(p[:, 0], p[:, 1], s=size, c=values, cmap=layer.cmap,
-                                  norm=layer.norm, linewidths=0))
+                                  norm=layer.norm, linewidths=0, alpha=layer.alpha))
     from matplotlib.ticker import MaxNLocator
 
     for axis in (ax.xaxis, ax.yaxis):
@@ -301,10 +366,13 @@ def colour_bars(plt, lay: Layout, layer_list) -> None:
         vmax = max(abs(ly.norm.vmin), abs(ly.norm.vmax))
         scale, unit = next(((f, u) for f, u in ((1e9, "GPa"), (1e6, "MPa"), (1e3, "kPa"))
                             if "[Pa]" in ly.label and vmax >= 10 * f), (1.0, None))
+        if "[m]" in ly.label and vmax < 0.1:   # displacements: mm
+            scale, unit = 1e-3, "mm"
         if unit:
             cb.formatter = FuncFormatter(lambda v, _, f=scale: f"{v / f:g}")
             cb.update_ticks()
-        cb.set_label(ly.label.replace("[Pa]", f"[{unit}]") if unit else ly.label)
+        base = "[Pa]" if "[Pa]" in ly.label else "[m]"
+        cb.set_label(ly.label.replace(base, f"[{unit}]") if unit else ly.label)
 
 
 def pick_frames(times: np.ndarray, wanted=None, n_default: int = 6) -> list[int]:
@@ -335,17 +403,19 @@ def _refuse_existing(paths, overwrite: bool) -> None:
                          + "; choose another folder or pass --overwrite")
 
 
-def _title(ds, field: str, fluid: str) -> str:
+def _title(ds, field: str, fluid: str, deformed: float | None = None) -> str:
     title = str(ds.attrs.get("title", "")).split(" (")[0]
     what = {"body": "bodies"}.get(field, _NAMES.get(field, field))
-    if field == "von_mises" and (ds["phase"].values.astype(str) == "fluid").any():
+    if deformed is not None:
+        what = f"deformed x {deformed:g}, solids by {what}"
+    elif field == "von_mises" and (ds["phase"].values.astype(str) == "fluid").any():
         what += f" (solid), fluid: {fluid}"
     return f"{title}: {what}, dx = {1e3 * float(ds.attrs['dx']):g} mm"
 
 
 def snapshots(path, out_dir, field: str = "pressure", times=None, grid: bool = False,
               fluid: str = "pressure", vrange=None, overwrite: bool = False,
-              dpi: int = 150, box=None) -> list[Path]:
+              dpi: int = 150, box=None, deformed: float | None = None) -> list[Path]:
     """PNG snapshots of a run coloured by ``field`` (module docstring: which particles).
 
     Parameters
@@ -372,6 +442,9 @@ def snapshots(path, out_dir, field: str = "pressure", times=None, grid: bool = F
     box : (x0, x1, y0, y1), optional
         The region drawn [m] (default: every particle that is no wall, 4 dx around, over the
         frames drawn; splash far from the rest widens it: give ``box`` to zoom in).
+    deformed : float, optional
+        Draw the solids' deformed shape magnified ``deformed`` times (module docstring), into
+        ``deformed_FIELD_NNNNN.png`` (``deformed_FIELD_grid.png``).
 
     Returns
     -------
@@ -386,15 +459,16 @@ def snapshots(path, out_dir, field: str = "pressure", times=None, grid: bool = F
         if ds.sizes.get("time", 0) == 0:
             raise InputError(f"{path}: no frame written yet; nothing to plot")
         frames = pick_frames(ds["time"].values, times)
-        lys = layers(ds, field, frames, fluid, vrange)
+        lys = layers(ds, field, frames, fluid, vrange, deformed)
         out = prepare_dir(out_dir, overwrite, "plot", empty=False)
-        files = ([out / f"{field}_grid.png"] if grid else
-                 [out / f"{field}_{k:05d}.png" for k in frames])
+        stem = field if deformed is None else f"deformed_{field}"
+        files = ([out / f"{stem}_grid.png"] if grid else
+                 [out / f"{stem}_{k:05d}.png" for k in frames])
         _refuse_existing(files, overwrite)
         groups = [frames] if grid else [[k] for k in frames]
         for file, group in zip(files, groups):
-            _figure(plt, ds, lys, group, _box(ds, frames, box), _title(ds, field, fluid),
-                    grid).savefig(file, dpi=dpi)
+            _figure(plt, ds, lys, group, _box(ds, frames, box, lys),
+                    _title(ds, field, fluid, deformed), grid).savefig(file, dpi=dpi)
             plt.close("all")
         return files
     finally:
@@ -417,13 +491,14 @@ def _figure(plt, ds, lys, frames, box, title: str, grid: bool):
 
 def animate(path, out_dir, field: str = "pressure", fmt: str = "gif", fluid: str = "pressure",
             vrange=None, overwrite: bool = False, fps: int = 10, dpi: int = 100,
-            progress=None, box=None) -> Path:
+            progress=None, box=None, deformed: float | None = None) -> Path:
     """An animation of every frame of a run: ``FIELD.gif`` (matplotlib's PillowWriter) or
     ``FIELD.mp4`` (ffmpeg, which must be on the PATH).
 
     Parameters are those of :func:`snapshots`, and ``fmt`` (``"gif"`` or ``"mp4"``), ``fps``
     (frames per second of the animation) and ``progress`` (called as
-    ``progress(done, total, t)`` per frame drawn).
+    ``progress(done, total, t)`` per frame drawn); with ``deformed`` the file is
+    ``deformed_FIELD.gif``.
 
     Returns
     -------
@@ -439,11 +514,12 @@ def animate(path, out_dir, field: str = "pressure", fmt: str = "gif", fluid: str
         if ds.sizes.get("time", 0) == 0:
             raise InputError(f"{path}: no frame written yet; nothing to animate")
         frames = list(range(ds.sizes["time"]))
-        lys = layers(ds, field, frames, fluid, vrange)
+        lys = layers(ds, field, frames, fluid, vrange, deformed)
         out = prepare_dir(out_dir, overwrite, "plot", empty=False)
-        file = out / f"{field}.{fmt}"
+        file = out / (f"{field}.{fmt}" if deformed is None else f"deformed_{field}.{fmt}")
         _refuse_existing([file], overwrite)
-        fig = _figure(plt, ds, lys, [0], _box(ds, frames, box), _title(ds, field, fluid), False)
+        fig = _figure(plt, ds, lys, [0], _box(ds, frames, box, lys),
+                      _title(ds, field, fluid, deformed), False)
         _save_animation(fig, ds, lys, frames, file, writer, dpi, progress)
         plt.close("all")
         return file
@@ -472,9 +548,8 @@ def _save_animation(fig, ds, lys, frames, file: Path, writer, dpi: int, progress
     times = ds["time"].values
     with writer.saving(fig, str(file), dpi):
         for done, k in enumerate(frames, 1):
-            pos = ds["position"].isel(time=k).values
             for art, ly in zip(arts, lys):
-                art.set_offsets(pos[ly.mask])
+                art.set_offsets(ly.positions(ds, k))
                 values = ly.frame(ds, k)
                 if values is not None:
                     art.set_array(values)

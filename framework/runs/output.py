@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import InputError
 from .runfiles import RunFiles, write_error
-from ..fields import COMPONENT_DIMS, DEFAULT_OUTPUT, PHASES
+from ..fields import COMPONENT_DIMS, PHASES, frame_output
 
 
 def open_run(path: str | Path, load: bool = False):
@@ -68,8 +68,9 @@ def open_run(path: str | Path, load: bool = False):
 
 
 def frame_fields(sim) -> list[str]:
-    """The fields written to every frame: the defaults, then ``output.fields``."""
-    return [*DEFAULT_OUTPUT, *sim.config.output.fields]
+    """The fields written to every frame: the defaults, the solids' stresses the plan produces,
+    then ``output.fields`` (:func:`hydrosph.fields.frame_output`)."""
+    return frame_output(sim.registry.fields, sim.plan.produced(), sim.config.output.fields)
 
 
 def component_dim(spec) -> str:
@@ -221,6 +222,8 @@ class OutputWriter:
             v = self._var(spec.variable, prec, dims, spec.units, spec.long_name, contiguous=True)
             v.coordinates = "body material"
             v.field = name
+            if spec.solid_stress:  # what the von Mises stress of export and plot is made of
+                v.solid_stress = "deviatoric stress of a solid (xx, xy, yy; zz = -(xx + yy))"
             out.append((v, name))
         return out
 
@@ -342,6 +345,8 @@ def _attributes(writer, version: str, dt_label: str) -> None:
     ds.dx = sim.dx
     ds.h = sim.h
     ds.dt = dt_label
+    if sim.solid is not None:  # multirate: the solids' sub-steps (auto: as the first step takes)
+        ds.solid_substeps = _substeps_label(sim)
     ds.kernel = cfg.kernel.type
     ds.integrator = cfg.time.integrator
     ds.n_particles = sim.n
@@ -354,6 +359,17 @@ def _attributes(writer, version: str, dt_label: str) -> None:
             ("last_update", "f8", "s", "wall-clock time of the last flush, seconds since "
              "1970-01-01 UTC")):
         writer._var(name, dtype, (), units, long_name)
+
+
+def _substeps_label(sim) -> str:
+    """The ``solid_substeps`` attribute: ``3 per step (1.67e-06 s each)``, or for ``auto`` the
+    count of the first step (from the solids' CFL limit at the initial state)."""
+    n, dt = sim.config.time.solid_substeps, sim.config.time.dt or sim.stable_dt()
+    if n != "auto":
+        return f"{n} per step ({dt / n:.4g} s each)"
+    k = sim.solid_substeps(dt)
+    return (f"auto: {k} at the first step ({dt / k:.4g} s each), from the solids' CFL limit, "
+            f"decided again each step")
 
 
 def compact(path: Path, nframe: int, nprobe: int) -> None:

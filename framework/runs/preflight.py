@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, HydrosphError, InputError, PluginError, ResourceError
-from ..fields import DEFAULT_OUTPUT, PHASES, WALL
+from ..fields import PHASES, WALL, frame_output
 from ..kinds import material_speeds, sub_cycled
 from .particles import Body, BodyEstimate, CaseEstimate
 
@@ -40,6 +40,11 @@ from .particles import Body, BodyEstimate, CaseEstimate
 MIN_ACROSS = 3
 #: a run of more steps than this is refused (a dt so small it would never finish)
 MAX_STEPS = 10 ** 9
+#: the largest Courant number h / (c + |v|max) of a solid's sub-step (multirate) let through:
+#: measured with leapfrog sub-steps, the total-Lagrangian gate (hourglass 30) blows up from
+#: 0.61 of the limit on, the paper's gate from 0.75, both stable at 0.5 (docs/user-guide.md,
+#: "Time integration"); the shipped gate steps at 0.29
+SOLID_CFL = 0.5
 #: memory of the interpreter, numpy, numba and the compiled passes, besides the particles [B]
 BASE_MEMORY = 320 * 2 ** 20
 #: cgroup (v2, then v1) files with the memory limit and use of this process's container
@@ -49,6 +54,29 @@ _CGROUPS = (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
 _SOURCES = {"estimated": "estimated from the geometry, nothing built",
             "built": "built to be counted: the case has no estimate",
             "given": "the bodies given from Python"}
+
+
+@dataclass(frozen=True)
+class SolidStep:
+    """The solids' sub-steps of a multi-rate run (:func:`check_solid_step`).
+
+    Attributes
+    ----------
+    substeps : sub-steps per step: ``time.solid_substeps``, or for ``auto`` the count of the
+        first step (from the initial speeds; the run decides again each step).
+    auto : ``time.solid_substeps`` is ``auto``.
+    dt : the sub-step [s] (of the first step when ``time.dt`` is adaptive).
+    limit : the solids' stability limit h / (c + |v|max) [s]; a sub-step may be at most
+        :data:`SOLID_CFL` of it.
+    signal_speed, material : the solids' fastest signal speed c (P-wave) and its material.
+    """
+
+    substeps: int
+    auto: bool
+    dt: float
+    limit: float
+    signal_speed: float
+    material: str
 
 
 @dataclass(frozen=True)
@@ -74,6 +102,7 @@ class Estimate:
         it is fixed, and the stability limit h / (c + |v|max) [s].
     steps : the number of steps (at least this many when the step is adaptive).
     plan : the checked :class:`~hydrosph.engine.scheduler.Plan`.
+    solid : the solids' sub-steps (:class:`SolidStep`) of a multi-rate run, else None.
     """
 
     dx: float
@@ -95,6 +124,7 @@ class Estimate:
     dt_limit: float
     steps: int
     plan: object = None
+    solid: SolidStep | None = None
 
     @property
     def n(self) -> int:
@@ -144,20 +174,19 @@ def preflight(config, registry, bodies: list[Body] | None = None, out=None, *,
     phases = body_phases(config, registry, case.bodies)
     plan = check_plan(config, registry, case.bodies, phases)
     check_resolution(dx, case.bodies, phases, unsafe_dx)
-    per = bytes_per_particle(config, registry)
+    per = bytes_per_particle(config, registry, plan)
     check_memory(dx, case.n, per, budget, budget_source)
     split = sub_cycled(config.subcycles_solids, phases)
     c, cname = signal_speed(config, registry, case.bodies, "other" if split else None)
     dt, limit, steps = check_time(config, h, c, cname, case.speed_max, unsafe_dt)
-    if split:
-        check_solid_step(config, h, *signal_speed(config, registry, case.bodies, "solid"),
-                         case.speed_max, unsafe_dt)
-    frames, fields, size = output_size(config, registry, case.n, steps)
+    solid = check_solid_step(config, h, dt, *signal_speed(config, registry, case.bodies, "solid"),
+                             case.speed_max, unsafe_dt) if split else None
+    frames, fields, size = output_size(config, registry, case.n, steps, plan)
     if path is not None:
         check_disk(path, size, frames, case.n)
     return Estimate(dx, h, tuple(case.bodies), phases, source, case.speed_max, c, cname, per,
                     budget, budget_source, frames, fields, size, dt, config.time.dt is not None,
-                    limit, steps, plan)
+                    limit, steps, plan, solid)
 
 
 # --------------------------------------------------------------------------- the arguments
@@ -420,7 +449,7 @@ def _nbytes(spec) -> int:
     return np.dtype(spec.dtype).itemsize * spec.ncomp
 
 
-def bytes_per_particle(config, registry) -> dict[str, int]:
+def bytes_per_particle(config, registry, plan=None) -> dict[str, int]:
     """Memory per particle [B]: every field of the catalogue (the store allocates them all)
     with the ids; the neighbour list (int64 per neighbour within (support + skin) h, twice
     while it is rebuilt, and its per-particle arrays); the half-pair drivers' list and
@@ -442,7 +471,8 @@ def bytes_per_particle(config, registry) -> dict[str, int]:
             "neighbours": int(2 * 8 * neighbours) + 6 * 8,
             "half pairs": half,
             "integrator": sum(_nbytes(s) for s in integrated) + 16,
-            "output frame": sum(_nbytes(cat[f]) for f in (*DEFAULT_OUTPUT, *config.output.fields)),
+            "output frame": sum(_nbytes(cat[f]) for f in frame_output(
+                cat, plan.produced() if plan is not None else (), config.output.fields)),
             "geometry": 33}
 
 
@@ -508,34 +538,49 @@ def check_time(config, h: float, c: float, cname: str, vmax: float,
     return dt, limit, max(1, math.ceil(steps - 1e-9))
 
 
-def check_solid_step(config, h: float, c: float, cname: str, vmax: float,
-                     unsafe_dt: bool) -> None:
-    """Multirate: the solids' sub-step time.dt / time.solid_substeps within their own limit
-    h / (c + |v|max), c their P-wave speed ('auto' picks enough sub-steps as the run goes)."""
+def check_solid_step(config, h: float, dt: float, c: float, cname: str, vmax: float,
+                     unsafe_dt: bool) -> SolidStep:
+    """Multirate: the solids' sub-step dt / time.solid_substeps (``dt``: time.dt, or the first
+    adaptive step) within :data:`SOLID_CFL` of their own limit h / (c + |v|max), c their P-wave
+    speed; refused, with the smallest count that passes, unless ``unsafe_dt``. For ``auto``
+    the count of the first step, as the run picks it (cfl h / (c + |v|max))."""
     tc = config.time
-    if tc.dt is None or tc.solid_substeps == "auto" or unsafe_dt:
-        return
     limit = h / max(c + vmax, 1e-300)
-    sub = tc.dt / tc.solid_substeps
-    if sub > limit * (1 + 1e-9):
-        need = math.ceil(tc.dt / (tc.cfl * limit))
+    if tc.solid_substeps == "auto":
+        n = max(1, math.ceil(dt / (tc.cfl * limit) * (1 - 1e-9)))
+        return SolidStep(n, True, dt / n, limit, c, cname)
+    n = tc.solid_substeps
+    sub = dt / n
+    if sub > SOLID_CFL * limit * (1 + 1e-9) and not unsafe_dt:
+        need = math.ceil(dt / (SOLID_CFL * limit) * (1 - 1e-12))
+        step = f"time.dt / {n}" if tc.dt is not None else \
+            f"(the first adaptive step, {dt:.3g} s) / {n}"
+        fix = (f"use time.solid_substeps >= {need} (or 'auto')" if need <= 1000 else
+               f"a sub-step that small needs {need} sub-steps, more than 1000: use a smaller "
+               f"time.dt (<= {1000 * SOLID_CFL * limit:.3g} s)")
         raise ConfigError(
-            f"time.solid_substeps = {tc.solid_substeps}: the solids' sub-step time.dt / "
-            f"{tc.solid_substeps} = {sub:.3g} s is {sub / limit:.3g} x their stability limit "
-            f"h / (c + |v|max) = {limit:.3g} s (c = {c:.4g} m/s, the P-wave speed of material "
-            f"'{cname}'); use time.solid_substeps >= {need} (cfl {tc.cfl:g}) or 'auto', or "
-            f"pass --unsafe-dt to run it anyway")
+            f"time.solid_substeps = {n}: the solids' sub-step {step} = {sub:.3g} s is "
+            f"{sub / limit:.3g} x their stability limit h / (c + |v|max) = {limit:.3g} s (h = "
+            f"{h:.3g} m, c = {c:.4g} m/s, the P-wave speed of material '{cname}', |v|max = "
+            f"{vmax:.3g} m/s); a solid's sub-step must stay within {SOLID_CFL:g} x that limit "
+            f"(leapfrog sub-steps blow up above about 0.6 x); {fix}, or pass --unsafe-dt "
+            f"(hydrosph.run(..., unsafe_dt=True)) to run it anyway")
+    return SolidStep(n, False, sub, limit, c, cname)
 
 
-def output_size(config, registry, n: int, steps: int) -> tuple[int, tuple[str, ...], int]:
+def output_size(config, registry, n: int, steps: int,
+                plan=None) -> tuple[int, tuple[str, ...], int]:
     """(frames, the variables of each, the file size [B]): a frame every ``output.every`` (at
-    most one per step) from t = 0, probe samples every ``output.probe_every`` (or step)."""
+    most one per step) from t = 0 and one at t_end, probe samples every
+    ``output.probe_every`` (or step); the frame's fields with the solids' stresses ``plan``
+    produces (:func:`frame_output`)."""
     tc, oc = config.time, config.output
-    frames = min(math.floor(tc.t_end / oc.every * (1 + 1e-9)), steps) + 1
+    on_grid = math.floor(tc.t_end / oc.every * (1 + 1e-9))
+    frames = min(on_grid + (on_grid * oc.every < tc.t_end * (1 - 1e-9)), steps) + 1
     samples = steps + 1 if oc.probe_every is None else \
         min(math.floor(tc.t_end / oc.probe_every * (1 + 1e-9)), steps) + 1
     cat = registry.fields
-    fields = (*DEFAULT_OUTPUT, *oc.fields)
+    fields = frame_output(cat, plan.produced() if plan is not None else (), oc.fields)
     item = 8 if oc.precision == "float64" else 4
     per_frame = n * sum(cat[f].ncomp for f in fields) * item + 8
     # id, mass, clamp flag and three labels (HDF5 strings: ~55 B each, measured), metadata
@@ -569,7 +614,8 @@ def human(nbytes: float) -> str:
     """A size in B, KiB, MiB, GiB, TiB, PiB."""
     for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
         if abs(nbytes) < 1024 or unit == "TiB" and abs(nbytes) < 1024 ** 2:
-            return f"{nbytes:.0f} {unit}" if unit == "B" else f"{nbytes:.3g} {unit}"
+            exact = unit == "B" or abs(nbytes) >= 1000  # 1006 KiB, not 1.01e+03 KiB
+            return f"{nbytes:.0f} {unit}" if exact else f"{nbytes:.3g} {unit}"
         nbytes /= 1024
     return f"{nbytes / 1024:.3g} PiB"
 
@@ -594,4 +640,16 @@ def summary(est: Estimate) -> str:
                  f"{est.dt_limit:.3g} s, c = {est.signal_speed:.4g} m/s of material "
                  f"'{est.signal_material}', |v|max = {est.speed_max:.3g} m/s): {at_least}"
                  f"{est.steps:,} steps")
+    if est.solid is not None:
+        lines.append(solid_line(est.solid))
     return "\n".join(lines)
+
+
+def solid_line(sol: SolidStep) -> str:
+    """The solids' sub-steps as ``validate`` prints them."""
+    count = (f"auto: {sol.substeps} sub-steps per step at the first step (from the solids' "
+             f"cfl h / (c + |v|max); the run decides again each step)" if sol.auto else
+             f"{sol.substeps} sub-steps per step")
+    return (f"solids: {count}, each {sol.dt:.3g} s ({sol.dt / sol.limit:.2g} x their "
+            f"stability limit h / (c + |v|max) = {sol.limit:.3g} s, c = "
+            f"{sol.signal_speed:.4g} m/s of material '{sol.material}'; at most {SOLID_CFL:g} x)")

@@ -59,8 +59,7 @@ class Simulation:
         rows = self.particles.rows
         self.body_names = [r.name for r in rows]
         self.material_names = [r.material for r in rows]
-        self.selection = Selection(self.body_names, self.material_names,
-                                   [r.phase for r in rows], list(config.materials))
+        self.selection, self.plan = Selection.resolve(self.plan, rows, list(config.materials))
         self._check_output_fields()
         self.nl = NeighbourList(self.kernel.support * self.h, config.neighbours.skin * self.h)
         self.r2max = (self.kernel.support * self.h) ** 2
