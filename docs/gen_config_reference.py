@@ -123,6 +123,10 @@ def _plugin_sections(table, tag: str) -> list[str]:
             mod = modulus.default
             L += ["", f"Give exactly one of `{mod}` and `sound_speed`; "
                   f"c0 = sqrt({mod} / density) or c0 = sound_speed."]
+            if "youngs_modulus" in params.model_fields:
+                L[-1] += (" Give it with `shear_modulus`, or give `youngs_modulus` E and "
+                          "`poisson_ratio` ν instead of all three: K = E / (3 (1 − 2ν)) (the "
+                          "3D bulk modulus), G = E / (2 (1 + ν)).")
         L += [""]
     return L
 
@@ -227,7 +231,9 @@ def generate(with_plugins: bool) -> str:
     L += _table(defs["TermParams"], defs)
     L += ["", "`between` applies to pair terms (stages `correction`, `interaction`), `on` to "
           "particle terms (stages `state`, `constitutive`, `external`); giving the other one is "
-          "an error. A name in either list is a body name or a material name. A companion term "
+          "an error. A name in either list is a body, material or phase name (`body:NAME`, "
+          "`material:NAME`, `phase:NAME` say which); a name that is ambiguous (its meanings "
+          "select different particles) or selects no particle is refused. A companion term "
           "(e.g. `artificial_stress_tensor` of `artificial_stress`) shares its parent's entry; "
           "when the parent is restricted with `between`, the companion acts on every body or "
           "material named in it.", ""]
@@ -261,7 +267,9 @@ NOTES = """## Behaviour notes (not visible in the schema)
   `dt = cfl * min(h / (c0max + |v|max), sqrt(h / |a|max))`, clipped so the run ends at
   `t_end`. Steps are not shortened to hit output times: a frame is written at the first step
   that reaches the nominal time within half a step (e.g. `t = 1.44e-6` for a nominal `1e-6`).
-* **Frames** are written at `t = 0` and then every `output.every`; **probe samples** every
+* **Frames** are written at `t = 0`, then every `output.every`, and at the end: when
+  `time.t_end` is not a multiple of `output.every` (a quick `--set time.t_end=0.005`), the
+  end state is one more frame; **probe samples** every
   `output.probe_every` (or after every step when it is null), plus one at `t = 0`.
 * `time.max_steps` stops the run early (status `completed`), e.g. for benchmarks.
 * `threads: null` leaves numba's current thread count (all cores in a fresh process).

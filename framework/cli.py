@@ -9,6 +9,8 @@ import argparse
 import json
 import os
 import sys
+import threading
+import time as _time
 from pathlib import Path
 
 from .errors import HydrosphError, InputError, RunError, RunInterrupted
@@ -58,6 +60,11 @@ def _print_time(cfg, sim) -> None:
     n = tc.solid_substeps
     sub = f"{n} sub-steps" + (f" of {tc.dt / n:.4g} s" if dt and n != "auto" else
                               " (auto: from the solids' CFL limit)" if n == "auto" else "")
+    if n == "auto" and sim.solid is not None:  # the count the first step takes
+        first = dt or sim.stable_dt()
+        k = sim.solid_substeps(first)
+        sub = (f"auto sub-steps ({k} of {first / k:.4g} s at the first step, from the solids' "
+               f"CFL limit; decided again each step)")
     print(f"time: {tc.integrator}, water and walls dt = {dt if dt else 'adaptive'} s{steps}, t_end = "
           f"{tc.t_end:g} s; solids {sub} per step")
     if sim.solid is None:
@@ -72,14 +79,19 @@ def _print_time(cfg, sim) -> None:
 
 
 def cmd_plan(args) -> int:
+    _first_line(f"plan {args.config}: loading the plugins, checking the config, building the "
+                f"particles" + ("" if args.no_compile else ", compiling every pass"), at_once=True)
     cfg = _load(args)
+    from .engine.listening import listening
     from .runs.preflight import preflight
+    from .runs.progress import CompileReport
     from .runs.simulation import Simulation
 
     pm, reg = _registry()
     preflight(cfg, reg, **_safety(args))
     # compiling (or loading from the cache) shows a plugin's compile error now, not in a run
-    sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=not args.no_compile)
+    with listening(CompileReport()):
+        sim = Simulation(cfg, registry=reg, plugin_manager=pm, compile=not args.no_compile)
     print(f"{sim.n} particles in {len(sim.bodies)} bodies "
           f"({', '.join(f'{b.name}: {b.n} {b.material}' for b in sim.bodies)}); "
           f"dx = {sim.dx:g} m, h = {sim.h:g} m, kernel {cfg.kernel.type}")
@@ -105,6 +117,7 @@ def cmd_compare(args) -> int:
     for run in runs:
         if not run.exists():
             raise InputError(f"{run}: no such file (a netCDF output of `hydrosph run`)")
+    _first_line(f"compare {' '.join(args.run)}: reading the run and its case's reference data")
     if args.label is not None and len(args.label) != len(runs):
         raise InputError(f"--label: {len(args.label)} labels for {len(runs)} runs; give one "
                          f"per run, in the same order")
@@ -146,14 +159,86 @@ def cmd_compare(args) -> int:
     return EXIT_OK
 
 
+class FirstLine:
+    """A long command's first line, ``hydrosph: <what it is doing>...`` on stderr, ``DELAY``
+    seconds after it started, unless it has printed something by then. Loading numba, the
+    plugins and xarray takes seconds before a command can say anything; with this line a
+    newcomer sees within two seconds that it works. A quick command, or an input refused at
+    once, prints no extra line. Anything written to stdout or stderr counts as speaking
+    (:class:`_Watched`)."""
+
+    DELAY = 1.0
+
+    def __init__(self, stream):
+        self.stream, self.text, self.spoken = stream, None, False
+        self.t0 = _time.monotonic()
+        self.lock = threading.Lock()
+        self.timer: threading.Timer | None = None
+
+    def arm(self, text: str, at_once: bool = False) -> None:
+        self.text = text
+        if at_once:   # a command that is long for sure (run, plan, study): no timer to starve
+            self._speak()
+            return
+        wait = max(0.0, self.DELAY - (_time.monotonic() - self.t0))
+        self.timer = threading.Timer(wait, self._speak)
+        self.timer.daemon = True
+        self.timer.start()
+
+    def _speak(self) -> None:
+        with self.lock:
+            if not self.spoken and self.text:
+                self.spoken = True
+                self.stream.write(f"hydrosph: {self.text}...\n")
+                self.stream.flush()
+
+    def mute(self) -> None:
+        with self.lock:
+            self.spoken = True
+
+    def close(self) -> None:
+        self.mute()
+        if self.timer is not None:
+            self.timer.cancel()
+
+
+class _Watched:
+    """A stream that tells the :class:`FirstLine` when the command has written to it."""
+
+    def __init__(self, stream, first: FirstLine):
+        self._stream, self._first = stream, first
+
+    def write(self, text):
+        if text:
+            self._first.mute()
+        return self._stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+_FIRST: list[FirstLine] = []  # the running command's first line (main() sets it)
+
+
+def _first_line(text: str, at_once: bool = False) -> None:
+    """What the running command is doing: said at once, or if it stays silent for
+    ``FirstLine.DELAY`` (a Python timer thread can be held back by the heavy imports, which
+    keep the interpreter busy in C for up to a second: the long commands speak at once)."""
+    if _FIRST:
+        _FIRST[-1].arm(text, at_once)
+
+
 def cmd_run(args) -> int:
+    if args.output is not None and (not args.output.strip() or args.output.endswith(os.sep)):
+        raise InputError(f"-o {args.output!r}: not a file name; give a file name such as run.nc")
+    out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
+    if not args.quiet:
+        _first_line(f"run {args.config} -> {out}: loading the plugins, checking the config",
+                    at_once=True)
     cfg = _load(args)
     from .runs.runner import run
 
     pm, reg = _registry()
-    if args.output is not None and (not args.output.strip() or args.output.endswith(os.sep)):
-        raise InputError(f"-o {args.output!r}: not a file name; give a file name such as run.nc")
-    out = Path(args.output) if args.output else Path(Path(args.config).stem + ".nc")
     # a bar on a terminal; in logs and batch jobs a plain line every 30 s of wall time
     progress = False if args.quiet else (True if sys.stderr.isatty() else "lines")
     ds = run(cfg, out=out, overwrite=args.overwrite, progress=progress, registry=reg,
@@ -200,6 +285,9 @@ def cmd_schema(args) -> int:
 
 
 def cmd_study(args) -> int:
+    if not args.quiet and not args.dry_run:
+        _first_line(f"study {args.study} -> {args.output}: loading the plugins, checking every "
+                    f"variant", at_once=True)
     from .studies.study import load_study
 
     pm, reg = _registry()
@@ -232,6 +320,11 @@ def cmd_study(args) -> int:
           f"{METRICS_CSV}")
     for r in failed:
         print(f"  {r.name}: {r.status}" + (f" - {r.error}" if r.error else ""))
+    from .studies.studyresult import identical_note
+
+    same = identical_note(ds)
+    if same:
+        print(f"note: {same}")
     ds.close()
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
@@ -255,6 +348,8 @@ def _dry_run(study, reg) -> int:
 
 
 def cmd_export(args) -> int:
+    if not args.quiet:
+        _first_line(f"export {args.run} -> {args.vtk}: reading the output")
     from .results.export import export_vtk
     from .results.postprocess import progress_printer
 
@@ -283,14 +378,20 @@ def _check_plot_args(args) -> None:
         raise InputError(f"--dpi {args.dpi}: give 10 to 1200 dots per inch")
     if args.fps is not None and not 1 <= args.fps <= 120:
         raise InputError(f"--fps {args.fps}: give 1 to 120 frames per second")
+    if args.deformed is not None and not (math.isfinite(args.deformed) and args.deformed > 0):
+        raise InputError(f"--deformed {args.deformed:g}: give a magnification SCALE > 0, finite "
+                         f"(e.g. --deformed 10: displacements drawn 10 times larger)")
 
 
 def cmd_plot(args) -> int:
+    _check_plot_args(args)
+    if not args.quiet:
+        _first_line(f"plot {args.run} -> {args.output}: reading the output, drawing")
     from .results.snapshots import animate, snapshots
 
-    _check_plot_args(args)
-    common = dict(field=args.field, fluid=args.fluid, vrange=args.range,
-                  overwrite=args.overwrite, box=args.extent)
+    field = args.field or ("displacement" if args.deformed is not None else "pressure")
+    common = dict(field=field, fluid=args.fluid, vrange=args.range,
+                  overwrite=args.overwrite, box=args.extent, deformed=args.deformed)
     if args.animate:
         from .results.postprocess import progress_printer
 
@@ -410,9 +511,13 @@ def _add_post_parsers(sub) -> None:
                         "animation of all frames (GIF/MP4); needs matplotlib")
     pt.add_argument("run", help="netCDF output of `hydrosph run` (OUT.nc or OUT.nc.partial)")
     pt.add_argument("-o", "--output", metavar="DIR", required=True, help="folder for the pictures")
-    pt.add_argument("--field", default="pressure", choices=("pressure", "von_mises", "speed",
-                    "density", "body"), help="colour by (default pressure; von_mises colours "
-                    "the solids, the fluid by --fluid)")
+    pt.add_argument("--field", choices=("pressure", "von_mises", "speed", "density",
+                    "displacement", "body"), help="colour by (default pressure, with "
+                    "--deformed displacement; von_mises colours the solids, the fluid by "
+                    "--fluid; displacement: |x - x0| from the first frame)")
+    pt.add_argument("--deformed", type=float, metavar="SCALE", help="draw the solids' deformed "
+                    "shape: at their initial position + SCALE x displacement, coloured by "
+                    "--field, over the undeformed shape in grey; fluid and walls faint")
     pt.add_argument("--times", type=float, nargs="+", metavar="T", help="simulated times [s]; "
                     "the nearest frames are drawn (default: 6 evenly spread)")
     pt.add_argument("--grid", action="store_true", help="all times in one figure")
@@ -449,17 +554,25 @@ def _stop_before_loop(signum, frame):
 def main(argv: list[str] | None = None) -> int:
     import signal
 
-    from .runs.runner import StopRequest
+    from .runs.stopping import StopRequest
 
     parser = build_parser()
     args = parser.parse_args(argv)
     StopRequest.linger = True  # this process ends right after an interrupted run
     old = {s: signal.signal(s, _stop_before_loop) for s in (signal.SIGTERM, signal.SIGHUP)}
     code = EXIT_RUN_FAILED
+    streams = sys.stdout, sys.stderr
+    _FIRST.append(FirstLine(sys.stderr))
+    sys.stdout, sys.stderr = _Watched(streams[0], _FIRST[-1]), _Watched(streams[1], _FIRST[-1])
     try:
         code = _main(args)
         return code
     finally:
+        _FIRST.pop().close()
+        if isinstance(sys.stdout, _Watched):  # (else replaced on purpose: a closed pipe)
+            sys.stdout = streams[0]
+        if isinstance(sys.stderr, _Watched):
+            sys.stderr = streams[1]
         if code not in (128 + signal.SIGTERM, 128 + signal.SIGHUP, 128 + signal.SIGINT):
             for s, h in old.items():  # (stopped by a signal: the process ends ignoring more)
                 signal.signal(s, h)

@@ -363,6 +363,12 @@ def test_bad_input_is_refused_up_front(bad, tmp_path, capsys, monkeypatch):
             argv = [a.replace(key, str(value)) for a in argv]
         assert main(argv) == 2
         err = capsys.readouterr().err
+        # a long command's first line ("hydrosph: run ...: loading the plugins...") may come
+        # first: a notice of what it is doing, not part of the error
+        notices = [line for line in err.splitlines() if line.startswith("hydrosph: ")]
+        assert len(notices) <= 2
+        err = "".join(line for line in err.splitlines(keepends=True)
+                      if not line.startswith("hydrosph: "))
         assert "Traceback" not in err and err.startswith("error: ") and err.count("error:") == 1
         message = err
     else:

@@ -278,7 +278,9 @@ def test_unit_tables_cover_what_validation_returns():
     t = np.linspace(0, 1, 11)
     row = metrics(t, t ** 2, Series("ref", t, 0.9 * t ** 2))
     assert set(COMPARE_METRICS) <= set(row)
-    assert set(row) - set(COMPARE_METRICS) == {"ref_peak", "ref_t_peak", "ref_onset"}
+    # besides the reference's own values, the run's end (study.nc has it as probe_t_end)
+    assert set(row) - set(COMPARE_METRICS) == {"ref_peak", "ref_t_peak", "ref_onset",
+                                               "t_run_end"}
 
 
 def test_common_time_of_plain_series():

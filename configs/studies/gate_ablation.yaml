@@ -2,7 +2,7 @@
 # elastic gate (paper 3.2), each switched off, at the resolution of docs/validation.md
 # (dx = 1 mm, 16,804 particles, 0.2 s: 80,000 steps; 25-40 min a variant with one thread).
 #   hydrosph study configs/studies/gate_ablation.yaml -o runs/gate_ablation --plot
-# Quick look (the gate 3 particles thick): --set dx=0.00167 --set time.t_end=0.1
+# Quick look (the gate 3 particles thick): --set dx=0.00166 --set time.t_end=0.1
 base: ../elastic_gate.yaml
 description: KGC and CD-FSIT ablation of the elastic gate (Liu, Shao & Li 2013, 3.2)
 set: ["time.t_end=0.2"]

@@ -1,7 +1,8 @@
 """When a run writes frames and probe samples, and how many it will write.
 
 The time loop (:class:`hydrosph.runs.runner.TimeLoop`) asks :class:`Schedule` whether a frame or a
-probe sample is due and when the next one is; the output (:class:`hydrosph.runs.output.OutputWriter`)
+probe sample is due and when the next one is (and writes one more frame at the end when
+``time.t_end`` falls between two frame times, so the end state is always a frame); the output (:class:`hydrosph.runs.output.OutputWriter`)
 asks it how many there will be, so the file can be allocated in full before the first step: a
 run never grows its output file, so a full disk or a file-size limit is found before it starts,
 never halfway through a frame. With a fixed time step the counts are exact (the same rules
@@ -59,8 +60,10 @@ class Schedule:
         times = self.step_times()
         if times is not None:
             eps = 0.5 * self.dt
-            frames = _count(times, self.every, eps)
-            probes = len(times) if self.probe_every is None else _count(times, self.probe_every, eps)
+            frames, last = _count(times, self.every, eps)
+            frames += last != len(times) - 1  # the end state between two frame times: a frame
+            probes = len(times) if self.probe_every is None else \
+                _count(times, self.probe_every, eps)[0]
             return frames, probes, True
         frames = math.ceil(self.t_end / self.every) + 2
         if self.probe_every is not None:
@@ -73,13 +76,14 @@ class Schedule:
         return frames, probes, False
 
 
-def _count(times: np.ndarray, every: float, eps: float) -> int:
-    """How many of the step ``times`` the frame rule selects (one frame per planned time)."""
-    count, nxt, i = 0, 0.0, -1
+def _count(times: np.ndarray, every: float, eps: float) -> tuple[int, int]:
+    """How many of the step ``times`` the frame rule selects (one frame per planned time), and
+    the index of the last one selected."""
+    count, nxt, i, last = 0, 0.0, -1, -1
     while True:  # at most one per step time (an interval shorter than dt samples every step)
         i = max(int(np.searchsorted(times, nxt - eps, side="left")), i + 1)
         if i >= len(times):
-            return count
+            return count, last
         t = float(times[i])
-        count += 1
+        count, last = count + 1, i
         nxt = Schedule.following(t, every)

@@ -56,10 +56,45 @@ class Targets:
         return any(v is not None for v in (self.peak, self.t_peak, self.onset))
 
     def met(self, m: Mapping[str, float]) -> bool:
-        """Whether the metrics ``m`` of :func:`hydrosph.results.validation.metrics` meet every target."""
-        checks = ((self.peak, m["peak_error"]), (self.t_peak, m["t_peak_error"]),
-                  (self.onset, m["onset"] - m["ref_onset"]))
-        return all(abs(err) <= tol for tol, err in checks if tol is not None)
+        """Whether the metrics ``m`` of :func:`hydrosph.results.validation.metrics` meet every
+        target (a target the run is too short to judge is not met)."""
+        return self.verdict(m)[0] is True
+
+    def verdict(self, m: Mapping[str, float]) -> tuple[bool | None, str]:
+        """``(True, "")`` when every target is met; ``(False, why)`` naming each missed target,
+        by how much and its tolerance; ``(None, why)`` when the run ends before the
+        reference's feature a target needs (its peak, its onset), so it cannot be judged.
+
+        ``m``: the metrics of :func:`hydrosph.results.validation.metrics` (``t_run_end`` is
+        the run's last probe time)."""
+        end = m.get("t_run_end", float("inf"))
+        missed, unjudged = [], []
+        if self.peak is not None or self.t_peak is not None:
+            if end < m.get("ref_t_peak", float("-inf")):
+                unjudged.append(f"the run ends at {end:.3f} s, before the reference's peak at "
+                                f"{m['ref_t_peak']:.3f} s")
+            else:
+                if self.peak is not None and abs(m["peak_error"]) > self.peak:
+                    missed.append(f"peak {100 * m['peak_error']:+.1f} % (target "
+                                  f"{100 * self.peak:.0f} %)")
+                if self.t_peak is not None and abs(m["t_peak_error"]) > self.t_peak:
+                    missed.append(f"peak {abs(m['t_peak_error']):.3f} s "
+                                  f"{'late' if m['t_peak_error'] > 0 else 'early'} (target "
+                                  f"{self.t_peak:g} s)")
+        if self.onset is not None:
+            err = m["onset"] - m["ref_onset"]
+            if err != err and end < m["ref_onset"]:  # no motion yet, and none expected yet
+                unjudged.append(f"the run ends at {end:.3f} s, before the reference's onset at "
+                                f"{m['ref_onset']:.3f} s")
+            elif not abs(err) <= self.onset:
+                missed.append("no onset (|d| stays under 1 mm)" if err != err else
+                              f"onset {abs(err):.4f} s {'late' if err > 0 else 'early'} "
+                              f"(target {self.onset:g} s)")
+        if missed:
+            return False, "; ".join(missed + [f"not judged: {u}" for u in unjudged])
+        if unjudged:
+            return None, "; ".join(unjudged)
+        return True, ""
 
     def describe(self) -> str:
         """The targets in words, e.g. ``peak within 10 %, time of peak within 0.02 s``."""

@@ -130,6 +130,7 @@ def metrics(t: np.ndarray, y: np.ndarray, ref: Series) -> dict[str, float]:
     cover = (ref.t >= t.min()) & (ref.t <= t.max())
     err = np.interp(ref.t[cover], t, y) - ref.y[cover]
     return {
+        "t_run_end": float(t.max()),
         "peak": float(ys[k]), "t_peak": float(ts[k]),
         "ref_peak": float(ref.y[kr]), "ref_t_peak": float(ref.t[kr]),
         "peak_error": float(ys[k] / ref.y[kr] - 1.0), "t_peak_error": float(ts[k] - ref.t[kr]),
@@ -159,22 +160,45 @@ def _probes(refs: dict[str, list[Series]]) -> list[str]:
     return list(dict.fromkeys(s.probe for series in refs.values() for s in series))
 
 
+def _target_cell(r: dict) -> str:
+    """met / MISSED (why) / not judged (why) / - for a row without a target."""
+    if not r["target"]:
+        return "-"
+    if r["pass"] is True:
+        return "met"
+    return f"{'MISSED' if r['pass'] is False else 'not judged'}: {r['verdict']}"
+
+
 def _table(rows: list[dict], probes: list[str], targets) -> str:
-    """The markdown comparison table of :func:`compare`'s rows."""
+    """The markdown comparison table of :func:`compare`'s rows, and the notes it needs: a run
+    that ends before a reference's peak, a reference with no time inside the run."""
     lines = [f"| {', '.join(probes)} | reference | peak [mm] (ref) | t peak [s] (ref) | "
              f"peak error | onset >1 mm [s] (ref) | RMS [mm] | target |",
              "|---|---|---|---|---|---|---|---|"]
+    notes = []
     for r in rows:
-        tgt = ("met" if r["pass"] else "MISSED") if r["target"] else "-"
         what = r["component"] if len(probes) == 1 else f"{r['probe']} {r['component']}"
+        early = r["t_run_end"] < r["ref_t_peak"]
+        star = " *" if early else ""
+        rms = f"{1e3 * r['rms']:.2f}" if r["rms"] == r["rms"] else "n/a"
         lines.append(
-            f"| {what} | {r['reference']} | {1e3 * r['peak']:.1f} ({1e3 * r['ref_peak']:.1f}) | "
-            f"{r['t_peak']:.3f} ({r['ref_t_peak']:.3f}) | {100 * r['peak_error']:+.1f} % | "
-            f"{r['onset']:.3f} ({r['ref_onset']:.3f}) | {1e3 * r['rms']:.2f} | {tgt} |")
+            f"| {what} | {r['reference']} | {1e3 * r['peak']:.1f}{star} "
+            f"({1e3 * r['ref_peak']:.1f}) | {r['t_peak']:.3f}{star} ({r['ref_t_peak']:.3f}) | "
+            f"{100 * r['peak_error']:+.1f} %{star} | {r['onset']:.3f} ({r['ref_onset']:.3f}) | "
+            f"{rms} | {_target_cell(r)} |")
+        if early:
+            notes.append(f"- {r['reference']} (*): the run ends at {r['t_run_end']:.3f} s, before "
+                         f"this reference's peak at {r['ref_t_peak']:.3f} s: its peak so far, "
+                         f"not the peak (run to a later time.t_end to compare peaks)")
+        if r["rms"] != r["rms"]:
+            notes.append(f"- RMS n/a for {r['reference']}: none of its points lies within the "
+                         f"run's times (0 to {r['t_run_end']:.3f} s; the reference starts at "
+                         f"{r['ref_t_start']:.3f} s)")
     rule = (f"Targets ({targets.describe()}) apply to the rows marked; the others are "
             f"comparisons." if targets else "The case declares no targets: every row is a "
             "comparison.")
     lines.append(f"\n{rule} Onset: first time |d| > 1 mm (coarse for sparse references).")
+    lines += [""] + list(dict.fromkeys(notes)) if notes else []
     return "\n".join(lines)
 
 
@@ -201,8 +225,10 @@ def compare(ds, ref_dir=None, registry=None) -> tuple[str, list[dict]]:
             t, run = runs[s.probe]
             m = metrics(t, run[comp], s)
             target = s.target and bool(targets)
+            verdict = targets.verdict(m) if target else (None, "")
             rows.append({"component": comp, "probe": s.probe, "reference": s.label,
-                         "target": target, "pass": targets.met(m) if target else None, **m})
+                         "target": target, "pass": verdict[0], "verdict": verdict[1],
+                         "ref_t_start": float(s.t.min()), **m})
     return _table(rows, _probes(refs), targets), rows
 
 

@@ -1,9 +1,73 @@
-"""Progress display of a run: a rich bar on a terminal, plain lines in logs, or nothing."""
+"""Progress display of a run: a rich bar on a terminal, plain lines in logs, or nothing; the
+one-line notices of what a command is doing before the bar can start (:func:`say`), and what
+numba is compiling (:class:`CompileReport`)."""
 
 from __future__ import annotations
 
 import sys
+import threading
 import time as _time
+
+
+def say(text: str) -> None:
+    """A notice on stderr (a terminal or a log alike): ``hydrosph: <text>``."""
+    print(f"hydrosph: {text}", file=sys.stderr, flush=True)
+
+
+class CompileReport:
+    """What the passes' compilation shows (a listener of :mod:`hydrosph.engine.listening`).
+
+    Nothing while the passes load from the cache at once. Once a pass has taken
+    ``QUIET_S`` seconds (numba is compiling it), a line says how many passes there are. Then
+    one line per pass follows as each finishes, with a count, and a last line gives the
+    total time."""
+
+    QUIET_S = 1.0
+
+    def __init__(self, tell=say):
+        self.tell = tell
+        self.total = self.done = 0
+        self.loud = False
+        self.t0 = self.t_pass = None
+        self.timer: threading.Timer | None = None
+        self.lock = threading.Lock()
+
+    def planned(self, n: int) -> None:
+        self.total += n
+
+    def started(self, name: str) -> None:
+        self.t_pass = _time.perf_counter()
+        if self.t0 is None:
+            self.t0 = self.t_pass
+        if not self.loud:
+            self.timer = threading.Timer(self.QUIET_S, self._announce, (name,))
+            self.timer.daemon = True
+            self.timer.start()
+
+    def _announce(self, name: str) -> None:
+        with self.lock:
+            if self.loud:
+                return
+            self.loud = True
+            self.tell(f"compiling {self.total} passes with numba (the first run of this plan "
+                      f"on this machine; they are cached for the next runs): {self.done} done, "
+                      f"now {name}")
+
+    def finished(self, name: str) -> None:
+        if self.timer is not None:
+            self.timer.cancel()
+        with self.lock:
+            self.done += 1
+            if self.loud:
+                self.tell(f"compiled {self.done}/{self.total}: {name} "
+                          f"({_time.perf_counter() - self.t_pass:.1f} s)")
+
+    def close(self) -> None:
+        if self.timer is not None:
+            self.timer.cancel()
+        with self.lock:
+            if self.loud and self.t0 is not None:
+                self.tell(f"{self.done} passes ready in {_time.perf_counter() - self.t0:.0f} s")
 
 
 class Progress:

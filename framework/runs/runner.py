@@ -8,13 +8,9 @@ only module with a time loop.
 
 from __future__ import annotations
 
-import os
-import signal
 import sys
 import tempfile
-import threading
 import time as _time
-from contextlib import contextmanager
 from pathlib import Path
 
 from . import checkpoint as ckpt
@@ -23,11 +19,13 @@ from ..errors import InputError, RunError, RunInterrupted
 from .output import OutputWriter, frame_bytes
 from .particles import Body
 from ..pluginmanager import plugin_name
-from .preflight import preflight
-from .progress import Progress
+from .preflight import human, preflight
+from .progress import CompileReport, Progress, say
+from ..engine.listening import listening
 from .runfiles import RunFiles, RunLock, check_space, check_start, copy_frames, write_error
 from ..engine.schedule import Schedule
 from .simulation import Simulation
+from .stopping import StopRequest
 
 #: probe samples are flushed to the file at least this often [s of wall time], so that a
 #: kill -9 loses no more than this much of them
@@ -75,8 +73,10 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         raise InputError(f"progress: expected True, False, 'lines' or None, got {progress!r}")
     if resume and out is None:
         raise InputError("resume=True needs the output path of the run to continue (out=)")
-    preflight(config, registry, bodies, out, overwrite=overwrite or resume, unsafe_dt=unsafe_dt,
-              unsafe_dx=unsafe_dx, memory_budget=memory_budget)
+    est = preflight(config, registry, bodies, out, overwrite=overwrite or resume,
+                    unsafe_dt=unsafe_dt, unsafe_dx=unsafe_dx, memory_budget=memory_budget)
+    if _shows(progress):
+        say(_headline(est, config))
     if out is None:
         with tempfile.TemporaryDirectory(prefix="hydrosph-") as tmp:
             path = Path(tmp) / "run.nc"
@@ -90,6 +90,20 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         source = check_start(files, overwrite, resume)
         wall = _run(config, files, source, bodies, progress, registry, plugin_manager)
     return _result(files.out, wall)
+
+
+def _shows(progress) -> bool:
+    """Whether the run shows its progress (and so its notices): a bar or log lines."""
+    return progress in (True, "lines") or (progress is None and sys.stderr.isatty())
+
+
+def _headline(est, config) -> str:
+    """The run in one line, before it is set up: particles, steps, frames, output size."""
+    steps = f"{est.steps:,} steps of {est.dt:.3g} s" if est.dt_fixed else \
+        f"at least {est.steps:,} adaptive steps (first {est.dt:.3g} s)"
+    return (f"{est.n:,} particles in {len(est.bodies)} bodies, {steps} to t = "
+            f"{config.time.t_end:g} s, {est.frames} frames (about {human(est.output_bytes)}); "
+            f"setting up")
 
 
 def _warn_if_locked() -> None:
@@ -114,8 +128,10 @@ def _run(config, files: RunFiles, source: Path | None, bodies, progress, registr
     saved = ckpt.load(files.checkpoint) if source is not None else None
     if saved is not None:
         ckpt.check_config(saved, config)   # before anything is built
-    sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
+    with listening(CompileReport() if _shows(progress) else None):
+        sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
     _warn_if_dt_unstable(sim)
+    _note_threading_layer()
     state = None
     if saved is not None:
         ckpt.check_resumable(saved, sim)
@@ -180,6 +196,20 @@ def _dt_label(config) -> str:
     return f"{config.step_dt():g}"
 
 
+def _note_threading_layer() -> None:
+    """Once per process: numba took another layer than the TBB hydrosph installs."""
+    import numba
+
+    from ..engine.threads import layer_notice
+
+    try:
+        note = layer_notice(numba.threading_layer())
+    except ValueError:  # no parallel region has run: nothing to say yet
+        return
+    if note:
+        print(note, file=sys.stderr)
+
+
 def _warn_if_dt_unstable(sim) -> None:
     tc = sim.config.time
     dt = sim.config.step_dt()
@@ -215,57 +245,9 @@ def call_observers(pm, hook: str, **kwargs) -> None:
                            f"{type(exc).__name__}: {exc}") from exc
 
 
-class StopRequest:
-    """SIGTERM, SIGHUP and SIGINT ask the loop to stop after the step it is in; while it writes
-    its last frame and checkpoint, and for ``GRACE`` seconds after, further signals are ignored
-    (with a message), so the file is never left half-closed and the exit code is the first
-    signal's. Installed only in the main thread (signals arrive there)."""
-
-    SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
-    GRACE = 5.0
-    #: keep ignoring signals for GRACE seconds after the run stopped (the command line sets it:
-    #: its process ends right after; from Python the handlers are restored at once)
-    linger = False
-
-    def __init__(self):
-        self.signum: int | None = None
-        self.until = float("inf")  # ignore further signals until then
-        self.old: dict = {}
-
-    def _handler(self, signum, frame) -> None:
-        name = signal.Signals(signum).name
-        if self.signum is None:
-            self.signum = signum
-            print(f"\nhydrosph: {name} received: stopping after this step (frame and checkpoint "
-                  f"are written; continue with --resume)", file=sys.stderr, flush=True)
-        elif _time.monotonic() < self.until:
-            print(f"hydrosph: {name} ignored: already stopping, writing the last frame",
-                  file=sys.stderr, flush=True)
-        else:  # the grace period is over: the signal does what it did before the run
-            self._restore()
-            os.kill(os.getpid(), signum)
-
-    def _restore(self) -> None:
-        for s, h in self.old.items():
-            signal.signal(s, h)
-
-    @contextmanager
-    def installed(self):
-        if threading.current_thread() is not threading.main_thread():
-            yield
-            return
-        self.old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
-        try:
-            yield
-        finally:
-            if self.signum is None or not self.linger:
-                self._restore()
-            else:
-                self.until = _time.monotonic() + self.GRACE
-
-
 class TimeLoop:
-    """Steps a simulation to ``time.t_end``: frames every ``output.every``, probe samples every
+    """Steps a simulation to ``time.t_end``: frames every ``output.every`` and one at the end,
+    probe samples every
     ``output.probe_every`` (or step), checkpoints (``output.checkpoint_every`` of simulated time
     or ``output.checkpoint_wall`` of wall time, and at every clean stop), observer hooks,
     progress; closes the output. ``state``: the loop position of a restored checkpoint."""
@@ -338,7 +320,9 @@ class TimeLoop:
         self._flush()
         check_finite(sim)
         self._checkpoint()  # at every clean stop
-        return "completed"
+        if not self.framed:  # t_end between two frame times: the end state is a frame too
+            self._frame(t)  # (after the checkpoint: an extension to a later t_end resumes
+        return "completed"      # from it without this off-schedule frame, as a longer run would)
 
     def _sample_due(self, t: float, eps: float) -> bool:
         if self.schedule.probe_every is None:

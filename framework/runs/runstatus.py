@@ -2,8 +2,10 @@
 
 Reads the output with :func:`hydrosph.runs.output.open_run` (so a running, interrupted or failed
 run's ``OUT.partial`` works as well as a finished ``OUT``, and only completely written frames
-and probe samples count) and reports the ``status`` attribute, the simulated time of the last
-frame against ``time.t_end`` of the stored config, the frames and probe samples written, the
+and probe samples count) and reports the ``status`` attribute, the simulated time the run has
+reached (its last frame or, when later, its last probe sample: probes are sampled far more
+often than frames) against ``time.t_end`` of the stored config, the frames and probe samples
+written, the
 particles, the last wall-clock update (a variable ``last_update``, Unix time, when the file has
 one, else the file's modification time) and the wall time (attribute ``wall_time_s``) when
 recorded.
@@ -60,8 +62,9 @@ def run_status(path: str | Path) -> dict:
     -------
     dict
         ``path`` (the file read), ``status``, ``title``, ``t_last`` (simulated time of the last
-        frame [s], None without frames), ``t_end`` [s], ``fraction`` (t_last / t_end),
-        ``frames``, ``probe_samples``, ``t_probe`` (time of the last probe sample),
+        frame [s], None without frames), ``t_probe`` (time of the last probe sample),
+        ``t_reached`` (the later of the two: how far the run has got), ``t_end`` [s],
+        ``fraction`` (t_reached / t_end), ``frames``, ``probe_samples``,
         ``particles``, ``last_update`` (Unix time), ``last_update_from`` (``"last_update"``
         or ``"mtime"``), ``wall_time_s`` (None when not recorded), ``steps``.
 
@@ -79,17 +82,19 @@ def run_status(path: str | Path) -> dict:
         source = Path(ds.encoding.get("source") or path)
         cfg = yaml.safe_load(ds.attrs["config"]) or {}
         t_end = (cfg.get("time") or {}).get("t_end")
-        t_last = _last(ds, "time")
+        t_last, t_probe = _last(ds, "time"), _last(ds, "probe_time")
+        known = [t for t in (t_last, t_probe) if t is not None]
+        t_reached = max(known) if known else None
         update = _last(ds, "last_update")
         wall = ds.attrs.get("wall_time_s")
         return {
             "path": str(source), "status": str(ds.attrs.get("status", "unknown")),
-            "title": str(ds.attrs.get("title", "")), "t_last": t_last,
-            "t_end": float(t_end) if t_end is not None else None,
-            "fraction": (t_last / float(t_end)) if t_last is not None and t_end else None,
+            "title": str(ds.attrs.get("title", "")), "t_last": t_last, "t_probe": t_probe,
+            "t_reached": t_reached, "t_end": float(t_end) if t_end is not None else None,
+            "fraction": (t_reached / float(t_end)) if t_reached is not None and t_end else None,
             "frames": int(ds.sizes.get("time", 0)),
             "probe_samples": int(ds.sizes.get("probe_time", 0)),
-            "t_probe": _last(ds, "probe_time"), "particles": int(ds.sizes.get("particle", 0)),
+            "particles": int(ds.sizes.get("particle", 0)),
             "last_update": update if update is not None else os.path.getmtime(source),
             "last_update_from": "last_update" if update is not None else "mtime",
             "wall_time_s": float(wall) if wall is not None else None,
@@ -112,7 +117,11 @@ def _ago(seconds: float) -> str:
 def format_status(info: dict, now: float | None = None) -> str:
     """The report of :func:`run_status` as lines of text."""
     now = _time.time() if now is None else now
-    t = "no frame yet" if info["t_last"] is None else f"{info['t_last']:.6g} s"
+    reached, frame = info.get("t_reached", info["t_last"]), info["t_last"]
+    t = "nothing written yet" if reached is None else f"{reached:.6g} s"
+    if reached is not None and frame != reached:  # further than its last frame: say why
+        t += (f" (its last probe sample; last frame at {frame:.6g} s)" if frame is not None else
+              " (its last probe sample; no frame yet)")
     end = f" of {info['t_end']:.6g} s" if info["t_end"] is not None else ""
     pct = f" ({100 * info['fraction']:.1f} %)" if info["fraction"] is not None else ""
     probes = f"{info['probe_samples']}" + (f" (last at t = {info['t_probe']:.6g} s)"

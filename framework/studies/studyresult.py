@@ -31,7 +31,8 @@ from ..runs.runfiles import RunFiles
 
 __all__ = ["COMPARE_METRICS", "INTERFACE_METRICS", "METRICS_CSV", "METRICS_MD", "PLOT_DIR",
            "REFERENCE_VALUES", "STUDY_FILE", "VariantData", "VariantRecord", "combine",
-           "common_time", "metrics_csv", "metrics_markdown", "plot_study", "read_variant",
+           "common_time", "identical_note", "identical_variants", "metrics_csv",
+           "metrics_markdown", "plot_study", "read_variant",
            "reference_key"]
 
 STUDY_FILE, METRICS_MD, METRICS_CSV, PLOT_DIR = "study.nc", "metrics.md", "metrics.csv", "plots"
@@ -573,12 +574,36 @@ def _md_variants(ds) -> list[str]:
     return [f"{len(rows)} variants: {counts}.", "", *_md_table(head, rows)]
 
 
+def _interface_names(ds) -> list[str]:
+    return [m for m in ds.data_vars
+            if ds[m].attrs.get("source") == "hydrosph.validation.interface"]
+
+
 def _md_interface(ds) -> list[str]:
-    names = [m for m in ds.data_vars
-             if ds[m].attrs.get("source") == "hydrosph.validation.interface"]
+    names = _interface_names(ds)
+    if not any(np.isfinite(ds[m].values).any() for m in names):
+        return ["No interface metrics: no variant has fluid next to a solid body (or none "
+                "completed), so there is nothing to measure here."]
     rows = [[v, *(ds[m].values[i] for m in names)] for i, v in enumerate(ds.variant.values)]
     legend = [f"- {m}: {ds[m].attrs['long_name']}" for m in names]
     return [*_md_table(["variant", *(_header(ds, m) for m in names)], rows), "", *legend]
+
+
+def _ends_early(ds, k: int) -> str | None:
+    """A note on the variants that end before reference ``k``'s peak (their peak is the
+    peak so far, and a target cannot be judged)."""
+    t_peak = float(ds.reference_t_peak.values[k])
+    short = [(str(v), float(e)) for v, e in zip(ds.variant.values, ds.probe_t_end.values)
+             if e < t_peak]
+    if not short:
+        return None
+    ends = sorted({e for _, e in short})
+    when = f"{ends[0]:.3g} s" if len(ends) == 1 else f"{ends[0]:.3g} to {ends[-1]:.3g} s"
+    who = "every variant ends" if len(short) == ds.sizes["variant"] else \
+        f"{', '.join(v for v, _ in short)} end"
+    return (f"Note: {who} at {when}, before this reference's peak at {t_peak:.3g} s: their "
+            f"peak is the peak so far and the target is not judged (target_met empty); run to a "
+            f"later time.t_end to compare.")
 
 
 def _md_references(ds) -> list[str]:
@@ -595,14 +620,45 @@ def _md_references(ds) -> list[str]:
         rows = [[v, *(ds[m].values[i, k] for m in names)]
                 for i, v in enumerate(ds.variant.values)]
         out += [*_md_table(["variant", *(_header(ds, m) for m in names)], rows), ""]
+        note = _ends_early(ds, k)
+        out += [note, ""] if note else []
     return out
+
+
+def identical_variants(ds) -> list[list[str]]:
+    """Groups of two or more completed variants whose every metric (interface and reference
+    comparison) is the same: whatever they switch made no difference by the end of the run.
+    Empty when no metric has a value."""
+    names = [*_interface_names(ds), *(m for m in COMPARE_METRICS if m in ds)]
+    done = [i for i, s in enumerate(ds.status.values) if str(s) == "completed"]
+    if not names or not any(np.isfinite(ds[m].values[done]).any() for m in names):
+        return []
+    groups: dict[bytes, list[str]] = {}
+    for i in done:
+        key = np.concatenate([np.ravel(ds[m].values[i]) for m in names]).astype(float)
+        groups.setdefault(np.where(np.isnan(key), np.inf, key).tobytes(), []).append(
+            str(ds.variant.values[i]))
+    return [g for g in groups.values() if len(g) > 1]
+
+
+def identical_note(ds) -> str | None:
+    """One line naming the variants that gave identical metrics (None when none did)."""
+    groups = identical_variants(ds)
+    if not groups:
+        return None
+    end = np.nanmax(ds.probe_t_end.values) if ds.sizes.get("variant") else float("nan")
+    return (f"identical metrics: {'; '.join(' = '.join(g) for g in groups)} - what these "
+            f"variants switch made no difference to any metric by t = {end:.3g} s (e.g. the "
+            f"bodies have not met yet); run to a later time.t_end to tell them apart")
 
 
 def metrics_markdown(ds) -> str:
     """metrics.md: the variants, the interface metrics, the comparison with each reference
     curve and the convergence tables of a combined study."""
     conv = convergence_table(ds)
+    same = identical_note(ds)
     lines = ["# Study results", "", "## Variants", "", *_md_variants(ds), "",
+             *([f"Note: {same}.", ""] if same else []),
              "## Interface and solid (hydrosph.validation.interface)", "", *_md_interface(ds),
              "", "## Reference curves (hydrosph.validation.compare)", "", *_md_references(ds),
              "", "## Convergence (GCI; Celik et al. 2008)", "",
