@@ -289,7 +289,9 @@ def cmd_study(args) -> int:
         _first_line(f"study {args.study} -> {args.output}: loading the plugins, checking every "
                     f"variant", at_once=True)
     from .studies.study import load_study
+    from .studies.studyrun import check_options
 
+    check_options(args.workers, args.threads_per_run, args.scheduler)  # before any loading
     pm, reg = _registry()
     study = load_study(args.study, sets=args.set, registry=reg)
     if args.dry_run:
@@ -308,7 +310,8 @@ def cmd_study(args) -> int:
     try:
         ds, records = run_study(study, Path(args.output), workers=args.workers,
                                 threads_per_run=args.threads_per_run, scheduler=args.scheduler,
-                                plot=args.plot, progress=not args.quiet, registry=reg)
+                                plot=args.plot, progress=not args.quiet, registry=reg,
+                                overwrite=args.overwrite)
     except KeyboardInterrupt:
         return 130
     from .studies.studyresult import METRICS_CSV, METRICS_MD, STUDY_FILE
@@ -491,6 +494,9 @@ def _add_study_parser(sub) -> None:
     st.add_argument("--dry-run", action="store_true", help="print the variants and their "
                     "plans, run nothing")
     st.add_argument("--plot", action="store_true", help="overlay plots of each probe")
+    st.add_argument("--overwrite", action="store_true", help="-o holds another study's "
+                    "results: remove them (its variants' outputs, study.nc, the tables, the "
+                    "plots) and run this study there")
     st.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     st.set_defaults(func=cmd_study)
 
@@ -543,23 +549,18 @@ def _add_post_parsers(sub) -> None:
     st.set_defaults(func=cmd_status)
 
 
-class _StopBeforeLoop(Exception):
-    """SIGTERM or SIGHUP before the time loop took over the signals."""
-
-
-def _stop_before_loop(signum, frame):
-    raise _StopBeforeLoop(signum)
-
-
 def main(argv: list[str] | None = None) -> int:
     import signal
 
-    from .runs.stopping import StopRequest
+    from .runs import stopping
 
+    stopping.EARLY.clear()
+    old = {s: signal.signal(s, stopping.early) for s in (signal.SIGINT, signal.SIGTERM,
+                                                         signal.SIGHUP)}
+    stopping.quiet_swallowed()
     parser = build_parser()
     args = parser.parse_args(argv)
-    StopRequest.linger = True  # this process ends right after an interrupted run
-    old = {s: signal.signal(s, _stop_before_loop) for s in (signal.SIGTERM, signal.SIGHUP)}
+    stopping.StopRequest.linger = True  # this process ends right after an interrupted run
     code = EXIT_RUN_FAILED
     streams = sys.stdout, sys.stderr
     _FIRST.append(FirstLine(sys.stderr))
@@ -576,10 +577,12 @@ def main(argv: list[str] | None = None) -> int:
         if code not in (128 + signal.SIGTERM, 128 + signal.SIGHUP, 128 + signal.SIGINT):
             for s, h in old.items():  # (stopped by a signal: the process ends ignoring more)
                 signal.signal(s, h)
-        StopRequest.linger = False
+        stopping.StopRequest.linger = False
 
 
 def _main(args) -> int:
+    from .runs.stopping import StopBeforeLoop
+
     try:
         return args.func(args)
     except HydrosphError as exc:
@@ -600,7 +603,7 @@ def _main(args) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except _StopBeforeLoop as exc:
+    except StopBeforeLoop as exc:
         import signal
 
         name = signal.Signals(exc.args[0]).name

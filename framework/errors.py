@@ -36,14 +36,16 @@ class RunError(Exception):
 
 
 class RunInterrupted(Exception):
-    """A signal (SIGTERM, SIGHUP, SIGINT) stopped the run after a complete step; its frame and
-    checkpoint were written. The CLI exits with 128 + the signal number (143, 129, 130)."""
+    """A signal (SIGTERM, SIGHUP, SIGINT), or the stop file ``OUT.stop`` (``by``; as SIGTERM),
+    stopped the run after a complete step; its frame and checkpoint were written. The CLI
+    exits with 128 + the signal number (143, 129, 130)."""
 
-    def __init__(self, signum: int, path, t: float):
+    def __init__(self, signum: int, path, t: float, by=None):
         import signal
 
-        self.signum, self.path, self.t = signum, path, t
+        self.signum, self.path, self.t, self.by = signum, path, t, by
         self.exit_code = 128 + signum
-        super().__init__(f"{signal.Signals(signum).name} stopped the run at t = {t:.6g} s; the "
+        who = f"the stop file {by}" if by is not None else signal.Signals(signum).name
+        super().__init__(f"{who} stopped the run at t = {t:.6g} s; the "
                          f"frame of that moment and a checkpoint are in {path} (status "
                          f"interrupted): continue it with --resume")

@@ -110,6 +110,34 @@ def test_a_run_tells_its_listener_every_pass_it_compiles():
         "neighbour search"]
 
 
+def test_a_multirate_run_counts_its_sub_step_passes_from_the_start():
+    """The compile report's total is known before the first pass compiles (no '7/7' followed
+    by '8/12' when the solids' sub-step passes come after the main plan's)."""
+    class Totals:
+        def __init__(self):
+            self.total, self.seen = 0, []
+
+        def planned(self, n):
+            self.total += n
+
+        def started(self, name):
+            self.seen.append(self.total)
+
+        def finished(self, name):
+            pass
+
+        def close(self):
+            pass
+
+    cfg = hydrosph.load_config(ROOT / "configs" / "elastic_plate_impact_tl.yaml",
+                               overrides=["dx=0.004", "time.t_end=0.001"])
+    with listening(Totals()) as totals:
+        sim = hydrosph.Simulation(cfg)
+    assert sim.solid is not None and sim.solid.passes
+    n = len(sim.passes) + len(sim.after_step) + 1 + len(sim.solid.passes)
+    assert totals.seen == [n] * n
+
+
 def _run(tmp_path, name: str, *sets, resume=False):
     out = tmp_path / f"{name}.nc"
     argv = ["run", str(RINGS), "-o", str(out), "-q", "--unsafe-dx",

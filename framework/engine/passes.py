@@ -140,9 +140,9 @@ def restrict(plan, selection, only: np.ndarray, within: str | None = None):
 def compile_subset(sub, sels, kernel, ctx, f, nl, h: float, r2max: float,
                    rows: np.ndarray) -> list[CompiledPass]:
     """The passes of a :func:`restrict`-ed plan, compiled as drivers over the listed
-    ``rows`` (``CompiledPass.rows``; set it again when the rows change)."""
+    ``rows`` (``CompiledPass.rows``; set it again when the rows change). The caller tells the
+    compile listener of them (``listening.planned``) before the first pass compiles."""
     out = []
-    planned(len(sub.passes))
     for p, sel in zip(sub.passes, sels):
         out.append(_compile_pass(p, sel, sub, kernel, ctx, f, nl, h, r2max, rows=rows))
     return out

@@ -25,19 +25,22 @@ class SolidSubstep:
     every field its terms write or add to; ``rows`` / ``fixed``: the solid rows and the
     clamped ones among them (refreshed when the store is reordered)."""
 
-    def __init__(self, sim, ctx, compile: bool):
+    def __init__(self, sim):
         sel = sim.selection
         solid = np.array([ph == "solid" for ph in sel.phase_names], dtype=np.uint8)
         names = ", ".join(b for b, s in zip(sim.body_names, solid) if s)
-        self.plan, sels = restrict(sim.plan, sel, solid, f"the solid bodies ({names})")
+        self.plan, self._sels = restrict(sim.plan, sel, solid, f"the solid bodies ({names})")
         self.written = sorted({n for t in self.plan.terms for n in (
             *t.cls.writes, *t.cls.overrides, *t.cls.accumulates)})
         self.rows = self.fixed = None
         self.passes = []
-        if compile:
-            self.refresh(sim.store.arrays)
-            self.passes = compile_subset(self.plan, sels, sim.kernel, ctx, sim.store.f, sim.nl,
-                                         sim.h, sim.r2max, self.rows)
+
+    def compile(self, sim, ctx) -> None:
+        """Compile the sub-step's passes for the simulation's store (``planned`` told the
+        listener of them with the main plan's, so the compile report counts them all)."""
+        self.refresh(sim.store.arrays)
+        self.passes = compile_subset(self.plan, self._sels, sim.kernel, ctx, sim.store.f,
+                                     sim.nl, sim.h, sim.r2max, self.rows)
 
     @staticmethod
     def wanted(sim) -> bool:

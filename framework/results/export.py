@@ -4,7 +4,9 @@ The data files are written by `meshio <https://github.com/nschloe/meshio>`_: one
 unstructured grid (``.vtu``) per exported frame, the particles as points (z = 0) with one
 vertex cell each. ``frames.pvd`` is only the list of those files with their simulated times
 (a VTK "Collection", built here with :mod:`xml.etree.ElementTree` because meshio has no
-``.pvd`` writer); ParaView opens it as a time series. Files written into DIR:
+``.pvd`` writer); ParaView opens it as a time series. The export is written into
+``DIR.partial`` and renamed to ``DIR`` when complete, so ``DIR`` never holds half an export
+(a kill midway leaves ``DIR.partial``, which the next export replaces). Files written into DIR:
 
 ``frame_NNNNN.vtu``
     frame NNNNN of the netCDF file (its index there, so ``--every 2`` writes 00000, 00002, ...).
@@ -33,6 +35,7 @@ vertex cell each. ``frames.pvd`` is only the list of those files with their simu
 from __future__ import annotations
 
 import json
+import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -195,12 +198,54 @@ def export_vtk(path: str | Path, out_dir: str | Path, every: int = 1, overwrite:
     try:
         if ds.sizes.get("time", 0) == 0:
             raise InputError(f"{path}: no frame written yet; nothing to export")
+        existed = Path(out_dir).exists()
         out = prepare_dir(out_dir, overwrite)
-        if overwrite:
-            _clear_own_files(out)
-        return _export_frames(ds, Path(path), out, int(every), progress)
+        if not existed:  # (created to check it can be: it appears when the export is whole)
+            out.rmdir()
+        work = _work_dir(out)
+        result = _export_frames(ds, Path(path), work, int(every), progress)
+        return _publish(work, out, result)
     finally:
         ds.close()
+
+
+def _work_dir(out: Path) -> Path:
+    """``DIR.partial``, where an export is written before it becomes ``DIR``: a kill or a full
+    disk midway leaves the files there (the folder's name says they are incomplete) and ``DIR``
+    as it was. What an earlier killed export left there is removed first (only hydrosph's own
+    files; a folder holding others is refused)."""
+    work = out.with_name(out.name + ".partial")
+    if work.exists():
+        if not work.is_dir() or any(not any(f.match(p) for p in OWN_FILES)
+                                    for f in work.iterdir()):
+            raise InputError(f"export: {work}, where the export is written before it is "
+                             f"renamed to {out.name}, exists and holds other files; move it "
+                             f"away")
+        _clear_own_files(work)
+    else:
+        try:
+            work.mkdir()
+        except OSError as exc:
+            raise InputError(f"export: cannot create {work} ({exc.strerror or exc})") from None
+    return work
+
+
+def _publish(work: Path, out: Path, result: dict) -> dict:
+    """Make the complete export in ``work`` the export in ``out``: renamed as a whole when
+    ``out`` holds nothing else, else (``--overwrite`` of a folder with other files too) the
+    earlier export's files replaced and the new ones moved in, the .pvd lists last."""
+    if out.exists():
+        _clear_own_files(out)  # (``out`` is empty, or --overwrite was given: prepare_dir)
+        if not any(out.iterdir()):
+            out.rmdir()
+    if not out.exists():
+        work.rename(out)
+    else:
+        files = sorted(work.iterdir(), key=lambda f: f.suffix == ".pvd")
+        for f in files:
+            os.replace(f, out / f.name)
+        work.rmdir()
+    return {k: (out / v.name if isinstance(v, Path) else v) for k, v in result.items()}
 
 
 def _export_frames(ds, source: Path, out: Path, every: int, progress) -> dict:

@@ -72,14 +72,17 @@ def save(path: Path, sim, loop: dict) -> None:
     integ = getattr(sim.integrator, "checkpoint_state", None)
     own = getattr(sim.integrator, "checkpoint_arrays", None)
     arrays.update({f"integrator__{k}": v for k, v in (own() if own else {}).items()})
-    meta = {"format": FORMAT, "config": sim.config.model_dump(mode="json"),
+    sums = {k: _checksum(v) for k, v in arrays.items()}
+    meta = {"format": FORMAT, "config": sim.config.model_dump(mode="json"), "checksums": sums,
+            "run_id": loop.get("run_id"),
             "fingerprint": fingerprint(sim), "bodies": sim.bodies_hash, "t": sim.t,
             "step": sim.step_count, "rates_current": sim.rates_current,
             "nl_builds": nl.builds, "integrator": integ() if integ else None, "loop": loop}
     tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
     try:
         with open(tmp, "wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+            text = json.dumps(meta)
+            np.savez(fh, meta=np.array(text), meta_sha1=np.array(_text_sum(text)), **arrays)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -88,21 +91,91 @@ def save(path: Path, sim, loop: dict) -> None:
             tmp.unlink()
 
 
+def _text_sum(text: str) -> str:
+    return hashlib.sha1(text.encode("utf-8", "surrogatepass")).hexdigest()
+
+
+def _checksum(a: np.ndarray) -> str:
+    """sha1 of an array's bytes, dtype and shape (a flipped byte anywhere in it changes it)."""
+    a = np.ascontiguousarray(a)
+    h = hashlib.sha1(f"{a.dtype.str}{a.shape}".encode())
+    h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def load(path: Path) -> Checkpoint:
+    """Read a checkpoint whole and check it: any damage (truncated, bytes changed in an array
+    or in its metadata, not a checkpoint at all) is one :class:`InputError` naming the file,
+    never a checkpoint half loaded. Every array is checked against the sha1 the checkpoint
+    recorded when it was written."""
     if not path.is_file():
         raise InputError(f"no checkpoint {path}: the run stopped before its first checkpoint "
                          f"(or was not made by hydrosph); start it again with --overwrite")
+
+    def damaged(why: str) -> InputError:
+        return InputError(f"{path}: a damaged checkpoint ({why}); it cannot be resumed from - "
+                          f"start the run again with --overwrite")
+
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{path}: not a readable checkpoint ({exc}); start the run again with "
-                         f"--overwrite") from None
-    meta = json.loads(str(arrays.pop("meta")))
-    if meta.get("format") != FORMAT:
-        raise InputError(f"{path}: checkpoint format {meta.get('format')} is not this "
-                         f"version's ({FORMAT}); start the run again with --overwrite")
+    except MemoryError:
+        raise
+    except Exception as exc:  # zipfile, numpy's format reader, EOF: all mean a damaged file
+        first = (str(exc).strip().splitlines() or [""])[0][:120]
+        raise damaged(f"{type(exc).__name__}{': ' + first if first else ''}") from None
+    try:
+        text, text_sum = str(arrays.pop("meta")), str(arrays.pop("meta_sha1", ""))
+        if text_sum and _text_sum(text) != text_sum:
+            raise damaged("the checksum of its metadata does not match what was written")
+        meta = json.loads(text)
+        sums = meta.get("checksums") if isinstance(meta, dict) else None
+    except (KeyError, ValueError) as exc:
+        raise damaged(f"its metadata: {type(exc).__name__}") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else None
+        raise InputError(f"{path}: checkpoint format {got} is not this version's ({FORMAT}); "
+                         f"start the run again with --overwrite")
+    if not isinstance(sums, dict) or set(sums) != set(arrays):
+        raise damaged("its list of arrays does not match the arrays it holds")
+    bad = [k for k, a in arrays.items() if _checksum(a) != sums[k]]
+    if bad:
+        raise damaged(f"the checksum of {', '.join(bad[:3])} does not match what was written")
+    for key in ("config", "fingerprint", "bodies", "t", "step", "loop"):
+        if key not in meta:
+            raise damaged(f"its metadata has no {key!r}")
     return Checkpoint(meta, arrays, path)
+
+
+def check_belongs(ckpt: Checkpoint, source: Path) -> None:
+    """Refuse a resume from a checkpoint that is not the last one of ``source`` (the output to
+    continue): another run's (its run id differs: e.g. left by the completed run an
+    ``--overwrite`` run replaces, killed before its own first checkpoint), or one that counts
+    more frames or probe samples than ``source`` holds. Also refuses a ``source`` that is not a
+    complete hydrosph output (a header only, a foreign netCDF file)."""
+    from .output import output_identity
+
+    ident = output_identity(source)
+    if isinstance(ident, str):
+        raise InputError(f"--resume: {source} is not a hydrosph output that can be continued "
+                         f"({ident}); start the run again with --overwrite")
+    loop = ckpt.meta["loop"]
+    mine = ckpt.meta.get("run_id")
+    theirs = ident["run_id"]
+    t = ckpt.meta["t"]
+    if mine != theirs:
+        raise InputError(
+            f"--resume: {ckpt.path.name} (run {mine or 'of an older hydrosph'}, t = {t:.6g} s, "
+            f"{loop['nframe']} frames) is not the checkpoint of {source.name} (run "
+            f"{theirs or 'of an older hydrosph'}, {ident['frames']} frames): that run stopped "
+            f"before its first checkpoint, so it cannot be continued; start it again with "
+            f"--overwrite" + (f" ({source.name.removesuffix('.partial')} is kept until the new "
+                              f"run completes)" if source.name.endswith(".partial") else ""))
+    if loop["nframe"] > ident["frames"] or loop["nprobe"] > ident["samples"]:
+        raise InputError(
+            f"--resume: {ckpt.path.name} counts {loop['nframe']} frames and {loop['nprobe']} "
+            f"probe samples, {source.name} holds {ident['frames']} and {ident['samples']}: the "
+            f"files do not belong together; start the run again with --overwrite")
 
 
 def config_differences(old: dict, new: dict, prefix: str = "") -> list[str]:

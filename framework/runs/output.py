@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
+import os
+import uuid
 import time as _time
 from pathlib import Path
 
@@ -52,6 +54,11 @@ def open_run(path: str | Path, load: bool = False):
     if not path.is_file():
         raise InputError(f"{path}: no such file (a netCDF output of `hydrosph run`)")
     try:
+        # the counts first: a running writer fills a frame (time included) before it counts
+        # it, so the frames counted now are complete in what xarray reads after (it reads the
+        # time index when it opens the file; counted after that, a frame finished in between
+        # would show with the NaN time it had when the index was read; issue 24)
+        written = written_counts(path)
         ds = (xr.load_dataset if load else xr.open_dataset)(path, engine="netcdf4")
     except (OSError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -60,11 +67,41 @@ def open_run(path: str | Path, load: bool = False):
         ds.close()
         raise InputError(f"{path}: not a hydrosph output (it has no `config` attribute); "
                          f"give a file written by `hydrosph run`")
-    trim = {}
-    for dim, marker in (("time", "frames_written"), ("probe_time", "probe_samples_written")):
-        if marker in ds and dim in ds.dims:
-            trim[dim] = slice(0, int(ds[marker].values))
+    trim = {dim: slice(0, n) for dim, n in written.items() if dim in ds.dims}
     return ds.isel(trim) if trim else ds
+
+
+def output_identity(path: Path) -> dict | str:
+    """{run_id, frames, samples, status} of a hydrosph output, or a phrase saying why it is not
+    one that can be continued (unreadable, a header only, not written by hydrosph)."""
+    try:
+        with netCDF4.Dataset(path) as nc:
+            if "config" not in nc.ncattrs():
+                return "it has no `config` attribute: not written by hydrosph"
+            missing = [n for n in ("time", "probe_time", "frames_written",
+                                   "probe_samples_written") if n not in nc.variables]
+            if missing:
+                return (f"it lacks {', '.join(missing)}: a file whose creation was stopped, "
+                        f"or not a run's output")
+            return {"run_id": nc.getncattr("run_id") if "run_id" in nc.ncattrs() else None,
+                    "frames": int(nc["frames_written"][...]),
+                    "samples": int(nc["probe_samples_written"][...]),
+                    "status": nc.getncattr("status") if "status" in nc.ncattrs() else None}
+    except OSError as exc:
+        return f"not a readable netCDF file: {exc.strerror or exc}"
+
+
+#: the record dimensions of an output and the variables that count their complete records
+WRITTEN = (("time", "frames_written"), ("probe_time", "probe_samples_written"))
+
+
+def written_counts(path: Path) -> dict[str, int]:
+    """{dimension: records completely written} of an output (``frames_written``,
+    ``probe_samples_written``; a file without them: none)."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        return {dim: int(nc[marker][...]) for dim, marker in WRITTEN if marker in nc.variables}
 
 
 def frame_fields(sim) -> list[str]:
@@ -100,22 +137,29 @@ class OutputWriter:
         self.capacity = capacity
         self.fields = frame_fields(sim)
         self.ds = None
+        self.run_id = uuid.uuid4().hex[:16]
+        # created under another name and renamed once complete (header, allocation, counters):
+        # a signal or a kill during the creation leaves no half-made OUT.partial (issue 24)
+        new = self.tmp.with_name(self.tmp.name + ".new")
         try:
-            self.ds = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+            self.ds = netCDF4.Dataset(new, "w", format="NETCDF4")
             self._dimensions()
             self._particles()
             self._probes_and_gauges()
             self.frame_vars = self._frame_variables()
             _attributes(self, version, dt_label)
             _allocate(self.ds)
-        except (OSError, RuntimeError) as exc:
+            self.nframe = 0
+            self.nprobe = 0
+            self.mark()
+            os.replace(new, self.tmp)
+        except BaseException as exc:
             if self.ds is not None:
                 self.ds.close()
-            self.tmp.unlink(missing_ok=True)
-            raise write_error(self.tmp, exc, 0) from None
-        self.nframe = 0
-        self.nprobe = 0
-        self.mark()
+            new.unlink(missing_ok=True)
+            if isinstance(exc, (OSError, RuntimeError)):
+                raise write_error(self.tmp, exc, 0) from None
+            raise
 
     @classmethod
     def reopen(cls, path: Path, sim, nframe: int, nprobe: int) -> "OutputWriter":
@@ -134,6 +178,7 @@ class OutputWriter:
         self.diagnostics = sim.diagnostics
         self.x0_by_id = sim.store.by_id("x0")
         ds.status = "running"
+        self.run_id = ds.getncattr("run_id") if "run_id" in ds.ncattrs() else None
         self.nframe, self.nprobe = nframe, nprobe
         self.mark()
         return self
@@ -351,6 +396,7 @@ def _attributes(writer, version: str, dt_label: str) -> None:
     ds.integrator = cfg.time.integrator
     ds.n_particles = sim.n
     ds.status = "running"
+    ds.run_id = writer.run_id  # which checkpoints belong to this output (a resume checks it)
     ds.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     # the numbers the time loop updates in place (attributes would be rewritten)
     for name, dtype, units, long_name in (

@@ -276,8 +276,9 @@ def resolve_budget(memory_budget) -> tuple[int | None, str]:
 
 def available_memory() -> tuple[int | None, str]:
     """The memory available now [B]: ``MemAvailable`` of /proc/meminfo (else the free pages
-    of ``os.sysconf``), capped by the container's cgroup limit; (None, "unknown") if neither
-    can be read."""
+    of ``os.sysconf``), capped by the container's cgroup limit and by this process's resource
+    limits (``ulimit -v`` / ``-d``, less what the process already uses of them); (None,
+    "unknown") if none can be read."""
     avail, source = None, "unknown"
     try:
         for line in Path("/proc/meminfo").read_text().splitlines():
@@ -301,7 +302,37 @@ def available_memory() -> tuple[int | None, str]:
             break
         except (OSError, ValueError):
             continue
+    for free, what in _rlimit_room():
+        if free < avail:
+            avail, source = max(free, 0), what
     return avail, source
+
+
+#: the process's own limits (``ulimit -v``, ``ulimit -d``) and the /proc/self/status line of
+#: what the process already uses of each
+_RLIMITS = (("RLIMIT_AS", "VmSize", "the address-space limit of this process (ulimit -v)"),
+            ("RLIMIT_DATA", "VmData", "the data-size limit of this process (ulimit -d)"))
+
+
+def _rlimit_room() -> list[tuple[int, str]]:
+    """(bytes left under the limit, what the limit is) of each resource limit that is set:
+    an allocation above it fails with MemoryError however much memory the machine has."""
+    import resource
+
+    status = {}
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if value.strip().endswith("kB"):
+                status[key] = int(value.split()[0]) * 1024
+    except (OSError, ValueError):
+        pass
+    out = []
+    for name, used_key, what in _RLIMITS:
+        soft, _ = resource.getrlimit(getattr(resource, name))
+        if soft != resource.RLIM_INFINITY and soft > 0:
+            out.append((soft - status.get(used_key, 0), what))
+    return out
 
 
 # --------------------------------------------------------------------------- the bodies

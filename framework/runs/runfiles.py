@@ -39,9 +39,16 @@ class RunFiles:
     def lock(self) -> Path:
         return self.out.with_name(self.out.name + ".lock")
 
+    @property
+    def stop(self) -> Path:
+        """``OUT.stop``: created by anyone, asks the run writing ``OUT`` to stop cleanly."""
+        return self.out.with_name(self.out.name + ".stop")
+
     def remove_debris(self) -> None:
-        """Temporary files a killed run can leave (hold the lock when calling this)."""
-        for pattern in (".partial.resume", ".partial.compact", ".checkpoint.*.tmp"):
+        """Temporary files a killed run can leave, and a stop request of an earlier run (hold
+        the lock when calling this)."""
+        for pattern in (".partial.resume", ".partial.compact", ".checkpoint.*.tmp", ".stop",
+                        ".partial.new"):
             for path in self.out.parent.glob(self.out.name + pattern):
                 path.unlink(missing_ok=True)
 
@@ -199,6 +206,8 @@ def copy_frames(src: Path, dst, nframe: int, nprobe: int) -> None:
                 raise InputError(f"--resume: {src} has no variable {v.name}")
             for k in range(nframe):
                 v[k] = old[v.name][k]
+        if "run_id" in old.ncattrs():  # an extension continues the same run
+            dst.run_id = dst.ds.run_id = old.getncattr("run_id")
         dst.ds["time"][:nframe] = old["time"][:nframe]
         for name in ("probe_time", "probe_position", "probe_displacement", "gauge_level"):
             if nprobe and name in old.variables and old[name].size:

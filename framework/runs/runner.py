@@ -25,7 +25,7 @@ from ..engine.listening import listening
 from .runfiles import RunFiles, RunLock, check_space, check_start, copy_frames, write_error
 from ..engine.schedule import Schedule
 from .simulation import Simulation
-from .stopping import StopRequest
+from .stopping import StopRequest, check_early
 
 #: probe samples are flushed to the file at least this often [s of wall time], so that a
 #: kill -9 loses no more than this much of them
@@ -75,6 +75,7 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
         raise InputError("resume=True needs the output path of the run to continue (out=)")
     est = preflight(config, registry, bodies, out, overwrite=overwrite or resume,
                     unsafe_dt=unsafe_dt, unsafe_dx=unsafe_dx, memory_budget=memory_budget)
+    check_early()
     if _shows(progress):
         say(_headline(est, config))
     if out is None:
@@ -88,8 +89,34 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
     with RunLock(files):
         files.remove_debris()
         source = check_start(files, overwrite, resume)
+        done = _already_done(files, source, config)
+        if done is not None:  # --resume of a completed run to its own t_end: left as it is
+            say(done)
+            return _result(files.out, 0.0)
         wall = _run(config, files, source, bodies, progress, registry, plugin_manager)
     return _result(files.out, wall)
+
+
+def _already_done(files: RunFiles, source: Path | None, config) -> str | None:
+    """A note when ``source`` is the completed ``OUT`` and the config's t_end is the one it
+    ran to (nothing to continue; the file is not rewritten), else None."""
+    if source != files.out:
+        return None
+    import yaml
+
+    from .output import output_identity
+
+    ident = output_identity(source)
+    if isinstance(ident, str) or ident["status"] != "completed":
+        return None
+    import netCDF4
+
+    with netCDF4.Dataset(source) as nc:
+        ran = yaml.safe_load(nc.getncattr("config"))["time"]["t_end"]
+    if config.time.t_end != ran:
+        return None
+    return (f"--resume: {source} is complete to t = {ran:g} s (its time.t_end): nothing to "
+            f"continue, the file is left as it is; give a later time.t_end to extend it")
 
 
 def _shows(progress) -> bool:
@@ -127,9 +154,11 @@ def _run(config, files: RunFiles, source: Path | None, bodies, progress, registr
     """Set up (or restore), open the output, run the loop; returns the wall time [s]."""
     saved = ckpt.load(files.checkpoint) if source is not None else None
     if saved is not None:
+        ckpt.check_belongs(saved, source)  # the checkpoint is this output's last one
         ckpt.check_config(saved, config)   # before anything is built
     with listening(CompileReport() if _shows(progress) else None):
         sim = Simulation(config, bodies=bodies, registry=registry, plugin_manager=plugin_manager)
+    check_early()  # a Ctrl-C numba swallowed while compiling: stop before the output is made
     _warn_if_dt_unstable(sim)
     _note_threading_layer()
     state = None
@@ -141,7 +170,8 @@ def _run(config, files: RunFiles, source: Path | None, bodies, progress, registr
     writer = _open_output(files, sim, source, state, capacity, checkpoints)
     tc = config.time
     bar = Progress(sys.stderr.isatty() if progress is None else progress, tc.t_end)
-    loop = TimeLoop(sim, writer, bar, schedule, files.checkpoint if checkpoints else None, state)
+    loop = TimeLoop(sim, writer, bar, schedule, files.checkpoint if checkpoints else None, state,
+                    stop_file=files.stop if checkpoints else None)
     return loop.run()
 
 
@@ -253,7 +283,8 @@ class TimeLoop:
     progress; closes the output. ``state``: the loop position of a restored checkpoint."""
 
     def __init__(self, sim: Simulation, writer: OutputWriter, bar: Progress, schedule: Schedule,
-                 checkpoint: Path | None = None, state: dict | None = None):
+                 checkpoint: Path | None = None, state: dict | None = None,
+                 stop_file: Path | None = None):
         self.sim, self.writer, self.bar, self.schedule = sim, writer, bar, schedule
         oc = sim.config.output
         self.checkpoint, self.ckpt_every, self.ckpt_wall = checkpoint, oc.checkpoint_every, \
@@ -267,7 +298,7 @@ class TimeLoop:
         self.samples: tuple[list, list, list] = ([], [], [])  # times, probe positions, levels
         self.pm = sim.pm
         self.step_hook = hook_has_impls(self.pm, "hydrosph_step_end")
-        self.stop = StopRequest()
+        self.stop = StopRequest(stop_file)
         self.framed = False  # a frame was written at the current time
 
     def position(self) -> dict:
@@ -275,6 +306,7 @@ class TimeLoop:
         return {"next_frame": self.next_frame, "next_probe": self.next_probe,
                 "next_ckpt": self.next_ckpt, "last_sampled": self.last_sampled,
                 "nframe": self.writer.nframe, "nprobe": self.writer.nprobe,
+                "run_id": getattr(self.writer, "run_id", None),
                 "wall": self.wall_before + _time.perf_counter() - self.wall0}
 
     def run(self) -> float:
@@ -296,7 +328,8 @@ class TimeLoop:
             finally:
                 self._close(status)
         if status == "interrupted":
-            raise RunInterrupted(self.stop.signum, self.writer.final, sim.t)
+            raise RunInterrupted(self.stop.signum, self.writer.final, sim.t,
+                                 by=self.stop.file if self.stop.by_file else None)
         return sim.wall_time
 
     def _loop(self) -> str:
@@ -313,7 +346,7 @@ class TimeLoop:
                 self._checkpoint()
             if self.schedule.done(t, sim.step_count):
                 break
-            if self.stop.signum is not None:
+            if self.stop.asked():
                 self._interrupt(t)
                 return "interrupted"
             self._advance(t)

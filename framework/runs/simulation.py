@@ -22,6 +22,7 @@ from .diagnostics import Diagnostics
 from ..fields import SOLID, WALL
 from ..engine.neighbours import NeighbourList
 from .particles import Body
+from ..engine.listening import planned
 from ..engine.passes import compile_plan
 from .preflight import check_output_fields
 from ..engine.scheduler import build_plan
@@ -65,6 +66,10 @@ class Simulation:
         self.r2max = (self.kernel.support * self.h) ** 2
         ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names,
                           terms=config.enabled_terms())
+        self.integrator = registry.integrators[config.time.integrator].obj()
+        self.solid = SolidSubstep(self) if SolidSubstep.wanted(self) else None
+        if compile and self.solid is not None:  # counted from the start by the compile report
+            planned(len(self.solid.plan.passes))
         self.passes, self.after_step = compile_plan(
             self.plan, self.selection, self.kernel, ctx, self.store.f if compile else None,
             self.nl, self.h, self.r2max, half=config.neighbours.pairs == "half")
@@ -74,8 +79,8 @@ class Simulation:
         self.integrated = [(s.rate_of, n) for n, s in specs.items()
                            if s.role == "accumulator" and s.rate_of and n in produced]
         self.has_extra_drift = "v_extra" in produced
-        self.integrator = registry.integrators[config.time.integrator].obj()
-        self.solid = SolidSubstep(self, ctx, compile) if SolidSubstep.wanted(self) else None
+        if compile and self.solid is not None:
+            self.solid.compile(self, ctx)
         self.diagnostics = Diagnostics(self.particles, self.dx)
         self.rates_current = False
         self.sorted_once = False  # by cell, by prepare_step (a checkpoint's order counts as sorted)

@@ -26,10 +26,37 @@ class StopRequest:
     #: its process ends right after; from Python the handlers are restored at once)
     linger = False
 
-    def __init__(self):
+    #: how often the stop file is looked for [s of wall time]
+    FILE_EVERY = 1.0
+
+    def __init__(self, file=None):
         self.signum: int | None = None
         self.until = float("inf")  # ignore further signals until then
         self.old: dict = {}
+        #: ``OUT.stop``: its appearance asks the run to stop as SIGTERM would (a study's client
+        #: stops the variants running on another machine's workers this way; issue 24)
+        self.file = file
+        self.by_file = False
+        self._next_look = 0.0
+
+    def asked(self) -> bool:
+        """Whether the run is asked to stop: a signal, or (looked for once a second) the stop
+        file."""
+        if self.signum is not None:
+            return True
+        if self.file is None:
+            return False
+        now = _time.monotonic()
+        if now < self._next_look:
+            return False
+        self._next_look = now + self.FILE_EVERY
+        if os.path.exists(self.file):
+            self.signum, self.by_file = signal.SIGTERM, True
+            print(f"\nhydrosph: {self.file} asks the run to stop: stopping after this step "
+                  f"(frame and checkpoint are written; continue with --resume)",
+                  file=sys.stderr, flush=True)
+            return True
+        return False
 
     def _handler(self, signum, frame) -> None:
         name = signal.Signals(signum).name
@@ -54,6 +81,8 @@ class StopRequest:
             yield
             return
         self.old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
+        if EARLY and self.signum is None:  # a signal the set-up did not act on: stop at once
+            self.signum = EARLY[0]
         try:
             yield
         finally:
@@ -61,3 +90,49 @@ class StopRequest:
                 self._restore()
             else:
                 self.until = _time.monotonic() + self.GRACE
+
+
+class StopBeforeLoop(Exception):
+    """SIGTERM or SIGHUP before the time loop took over the signals (``args[0]``: the
+    signal number); SIGINT raises KeyboardInterrupt."""
+
+
+#: the signals received before a time loop took them over (:func:`early`)
+EARLY: list[int] = []
+
+
+def early(signum, frame):
+    """The command line's handler until the time loop installs its own: records the signal
+    and stops what runs now (KeyboardInterrupt for SIGINT). numba and llvmlite call back into
+    Python from C while they compile, and an exception raised inside such a callback is
+    swallowed there (Python prints "Exception ignored ..."); :func:`quiet_swallowed` keeps
+    that quiet and :func:`check_early` stops the run at the next safe point instead, and the
+    time loop, should one start, stops at its first step (issue 24)."""
+    EARLY.append(signum)
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise StopBeforeLoop(signum)
+
+
+def check_early() -> None:
+    """Raise now for a signal that arrived earlier and was swallowed by a C callback."""
+    if EARLY:
+        if EARLY[0] == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise StopBeforeLoop(EARLY[0])
+
+
+def quiet_swallowed() -> None:
+    """Let an interrupt swallowed inside a C callback pass without its traceback on stderr
+    (it is recorded in :data:`EARLY` and acted on by :func:`check_early`)."""
+    previous = sys.unraisablehook
+    if getattr(previous, "hydrosph_quiet", False):
+        return
+
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, (KeyboardInterrupt, StopBeforeLoop)):
+            return
+        previous(unraisable)
+
+    hook.hydrosph_quiet = True
+    sys.unraisablehook = hook

@@ -421,7 +421,8 @@ def _run_variables(records: list[VariantRecord], reads: list[VariantData]) -> di
                                  "interrupted or not run"}),
         "wall_time": ("variant", np.array(wall), {"units": "s", "long_name": "wall time of "
                                                   "the variant's run"}),
-        "error": ("variant", text(r.error for r in records),
+        "error": ("variant", text(None if r.error is None else " ".join(str(r.error).split())
+                                  for r in records),
                   {"long_name": "one-line error of a failed variant (empty: none)"}),
         "overrides": ("variant", text("; ".join(r.overrides) for r in records),
                       {"long_name": "the variant's --set overrides, joined by '; '"}),
@@ -558,7 +559,7 @@ def metrics_csv(ds) -> str:
 
 
 def _md_table(head: list[str], rows: list[list]) -> list[str]:
-    clean = [[fmt(c).replace("|", "\\|") for c in row] for row in rows]
+    clean = [[" ".join(fmt(c).split()).replace("|", "\\|") for c in row] for row in rows]
     return [f"| {' | '.join(head)} |", f"|{'---|' * len(head)}",
             *(f"| {' | '.join(r)} |" for r in clean)]
 

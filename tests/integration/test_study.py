@@ -278,3 +278,92 @@ def test_the_study_schema_is_printed(capsys):
     schema = json.loads(capsys.readouterr().out)
     assert {"base", "set", "variants", "grid"} <= set(schema["properties"])
     assert all(p.get("description") for p in schema["properties"].values())
+
+
+def _cluster(env, workers: int = 1):
+    """A real `dask scheduler` and its `dask worker` processes: (address, [processes])."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    time.sleep(2.0)
+    procs += [subprocess.Popen(["dask", "worker", address, "--nthreads", "1", "--no-dashboard"],
+                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+              for _ in range(workers)]
+    return address, procs
+
+
+def _long_study(tmp_path):
+    return write(tmp_path / "long.yaml", f"""
+        base: {RINGS}
+        set: ["dx=0.002", "time.dt=2e-7", "time.t_end=4e-3", "output.every=4e-5"]
+        unsafe_dx: true
+        variants:
+          a: {{}}
+          b: {{terms.artificial_stress.e: 0.2}}
+        """)
+
+
+def _running(out: Path, name: str, proc, timeout: float = 300) -> None:
+    t0 = time.time()
+    while not (out / f"{name}.nc.checkpoint").exists():
+        assert proc.poll() is None and time.time() - t0 < timeout, proc.communicate()
+        time.sleep(0.1)
+
+
+def test_ctrl_c_on_an_external_scheduler_stops_the_runs_on_the_workers(tmp_path):
+    """Issue 24: the client's Ctrl-C stopped only the client; the variants kept running on the
+    workers. Now each running variant is asked to stop (its stop file) and writes its
+    checkpoint; the queued one never starts; the same command continues both."""
+    env = env1()
+    address, procs = _cluster(env)
+    try:
+        out = tmp_path / "out"
+        proc = study_cmd(_long_study(tmp_path), "-o", out, "--scheduler", address, "-q",
+                         env=env)
+        _running(out, "a", proc)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 130, err
+        assert "study stopped" in err and "still running" not in err
+        assert lock_free(out / "a.nc.lock")              # the run itself has stopped
+        with hydrosph.open_run(out / "a.nc.partial") as ds:
+            assert ds.attrs["status"] == "interrupted"
+        assert not (out / "b.nc.partial").exists()        # queued: never started
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def test_a_dead_scheduler_is_said_and_nothing_is_combined(tmp_path):
+    """Issue 24: a scheduler that dies marked every variant failed and wrote study.nc while a
+    run went on. Now the client says what each variant's files show and combines nothing."""
+    env = env1()
+    address, procs = _cluster(env)
+    try:
+        out = tmp_path / "out"
+        proc = study_cmd(_long_study(tmp_path), "-o", out, "--scheduler", address, "-q",
+                         env=env)
+        _running(out, "a", proc)
+        procs[0].kill()                                   # the scheduler dies
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 1, err
+        assert "scheduler at " + address + " went away" in err and "Traceback" not in err
+        assert "not started (b)" in err
+        assert not (out / "study.nc").exists() and not (out / "metrics.md").exists()
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def lock_free(lock: Path) -> bool:
+    from hydrosph.runs.runfiles import lock_holder
+
+    return lock_holder(lock) is None
