@@ -47,8 +47,8 @@ class RunFiles:
     def remove_debris(self) -> None:
         """Temporary files a killed run can leave, and a stop request of an earlier run (hold
         the lock when calling this)."""
-        for pattern in (".partial.resume", ".partial.compact", ".checkpoint.*.tmp", ".stop",
-                        ".partial.new"):
+        for pattern in (".partial.resume", ".partial.resume.new", ".partial.compact",
+                        ".checkpoint.*.tmp", ".stop", ".partial.new"):
             for path in self.out.parent.glob(self.out.name + pattern):
                 path.unlink(missing_ok=True)
 

@@ -98,8 +98,8 @@ def run(config, out: str | Path | None = None, bodies: list[Body] | None = None,
 
 
 def _already_done(files: RunFiles, source: Path | None, config) -> str | None:
-    """A note when ``source`` is the completed ``OUT`` and the config's t_end is the one it
-    ran to (nothing to continue; the file is not rewritten), else None."""
+    """A note when ``source`` is the completed ``OUT`` and the config is the one it ran with
+    (the same t_end: nothing to continue; the file is not rewritten), else None."""
     if source != files.out:
         return None
     import yaml
@@ -112,8 +112,11 @@ def _already_done(files: RunFiles, source: Path | None, config) -> str | None:
     import netCDF4
 
     with netCDF4.Dataset(source) as nc:
-        ran = yaml.safe_load(nc.getncattr("config"))["time"]["t_end"]
-    if config.time.t_end != ran:
+        stored = yaml.safe_load(nc.getncattr("config"))
+    ran = stored["time"]["t_end"]
+    changed = [d for d in ckpt.config_differences(stored, config.model_dump(mode="json"))
+               if d != "threads"]
+    if changed:  # a later t_end extends it; anything else is refused by the resume's checks
         return None
     return (f"--resume: {source} is complete to t = {ran:g} s (its time.t_end): nothing to "
             f"continue, the file is left as it is; give a later time.t_end to extend it")

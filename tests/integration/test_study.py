@@ -121,7 +121,7 @@ def test_a_rerun_skips_what_is_done(local, capsys):
 
 def test_a_changed_base_config_is_not_mixed_with_old_results(local, tmp_path, capsys):
     spec, out, _, _ = local
-    changed = write(tmp_path / "changed.yaml", TINY.replace(
+    changed = write(tmp_path / "tiny.yaml", TINY.replace(   # the same study, edited
         'set: ["time.dt=2e-7"', 'set: ["terms.artificial_viscosity.alpha=0.5", "time.dt=2e-7"'))
     assert main(["study", str(changed), "-o", str(out), "-q"]) == 2
     err = capsys.readouterr().err
