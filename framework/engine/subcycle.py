@@ -16,6 +16,7 @@ import numpy as np
 
 from ..fields import SOLID
 from ..kinds import sub_cycled
+from .listening import planned
 from .passes import compile_subset, restrict
 
 
@@ -25,7 +26,7 @@ class SolidSubstep:
     every field its terms write or add to; ``rows`` / ``fixed``: the solid rows and the
     clamped ones among them (refreshed when the store is reordered)."""
 
-    def __init__(self, sim):
+    def __init__(self, sim, announce: bool = False):
         sel = sim.selection
         solid = np.array([ph == "solid" for ph in sel.phase_names], dtype=np.uint8)
         names = ", ".join(b for b, s in zip(sim.body_names, solid) if s)
@@ -34,6 +35,8 @@ class SolidSubstep:
             *t.cls.writes, *t.cls.overrides, *t.cls.accumulates)})
         self.rows = self.fixed = None
         self.passes = []
+        if announce:  # the compile report counts these passes from its start (issue 20)
+            planned(len(self.plan.passes))
 
     def compile(self, sim, ctx) -> None:
         """Compile the sub-step's passes for the simulation's store (``planned`` told the

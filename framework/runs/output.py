@@ -138,28 +138,7 @@ class OutputWriter:
         self.fields = frame_fields(sim)
         self.ds = None
         self.run_id = uuid.uuid4().hex[:16]
-        # created under another name and renamed once complete (header, allocation, counters):
-        # a signal or a kill during the creation leaves no half-made OUT.partial (issue 24)
-        new = self.tmp.with_name(self.tmp.name + ".new")
-        try:
-            self.ds = netCDF4.Dataset(new, "w", format="NETCDF4")
-            self._dimensions()
-            self._particles()
-            self._probes_and_gauges()
-            self.frame_vars = self._frame_variables()
-            _attributes(self, version, dt_label)
-            _allocate(self.ds)
-            self.nframe = 0
-            self.nprobe = 0
-            self.mark()
-            os.replace(new, self.tmp)
-        except BaseException as exc:
-            if self.ds is not None:
-                self.ds.close()
-            new.unlink(missing_ok=True)
-            if isinstance(exc, (OSError, RuntimeError)):
-                raise write_error(self.tmp, exc, 0) from None
-            raise
+        _create(self, version, dt_label)
 
     @classmethod
     def reopen(cls, path: Path, sim, nframe: int, nprobe: int) -> "OutputWriter":
@@ -361,6 +340,31 @@ def source_commit() -> str:
     except (OSError, subprocess.SubprocessError):
         return "unknown (not a git checkout)"
     return commit + ("+dirty" if dirty else "")
+
+
+def _create(writer, version: str, dt_label: str) -> None:
+    """Create the output of ``writer``: under another name, renamed once complete (header,
+    allocation, counters), so a signal or a kill during the creation leaves no half-made
+    ``OUT.partial`` (issue 24)."""
+    new = writer.tmp.with_name(writer.tmp.name + ".new")
+    try:
+        writer.ds = netCDF4.Dataset(new, "w", format="NETCDF4")
+        writer._dimensions()
+        writer._particles()
+        writer._probes_and_gauges()
+        writer.frame_vars = writer._frame_variables()
+        _attributes(writer, version, dt_label)
+        _allocate(writer.ds)
+        writer.nframe = writer.nprobe = 0
+        writer.mark()
+        os.replace(new, writer.tmp)
+    except BaseException as exc:
+        if writer.ds is not None:
+            writer.ds.close()
+        new.unlink(missing_ok=True)
+        if isinstance(exc, (OSError, RuntimeError)):
+            raise write_error(writer.tmp, exc, 0) from None
+        raise
 
 
 def _threads() -> str:

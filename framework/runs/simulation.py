@@ -22,7 +22,6 @@ from .diagnostics import Diagnostics
 from ..fields import SOLID, WALL
 from ..engine.neighbours import NeighbourList
 from .particles import Body
-from ..engine.listening import planned
 from ..engine.passes import compile_plan
 from .preflight import check_output_fields
 from ..engine.scheduler import build_plan
@@ -58,8 +57,7 @@ class Simulation:
         self.particles = build_particles(config, registry, build_geometry(
             config, registry, bodies, self.dx), self.dx)
         rows = self.particles.rows
-        self.body_names = [r.name for r in rows]
-        self.material_names = [r.material for r in rows]
+        self.body_names, self.material_names = [r.name for r in rows], [r.material for r in rows]
         self.selection, self.plan = Selection.resolve(self.plan, rows, list(config.materials))
         self._check_output_fields()
         self.nl = NeighbourList(self.kernel.support * self.h, config.neighbours.skin * self.h)
@@ -67,9 +65,7 @@ class Simulation:
         ctx = PlanContext(self.dx, self.h, self.kernel, dict(config.materials), self.body_names,
                           terms=config.enabled_terms())
         self.integrator = registry.integrators[config.time.integrator].obj()
-        self.solid = SolidSubstep(self) if SolidSubstep.wanted(self) else None
-        if compile and self.solid is not None:  # counted from the start by the compile report
-            planned(len(self.solid.plan.passes))
+        self.solid = SolidSubstep(self, compile) if SolidSubstep.wanted(self) else None
         self.passes, self.after_step = compile_plan(
             self.plan, self.selection, self.kernel, ctx, self.store.f if compile else None,
             self.nl, self.h, self.r2max, half=config.neighbours.pairs == "half")
@@ -79,7 +75,7 @@ class Simulation:
         self.integrated = [(s.rate_of, n) for n, s in specs.items()
                            if s.role == "accumulator" and s.rate_of and n in produced]
         self.has_extra_drift = "v_extra" in produced
-        if compile and self.solid is not None:
+        if compile and self.solid is not None:  # (told to the compile report at its start)
             self.solid.compile(self, ctx)
         self.diagnostics = Diagnostics(self.particles, self.dx)
         self.rates_current = False
