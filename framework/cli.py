@@ -381,9 +381,10 @@ def _check_plot_args(args) -> None:
         raise InputError(f"--dpi {args.dpi}: give 10 to 1200 dots per inch")
     if args.fps is not None and not 1 <= args.fps <= 120:
         raise InputError(f"--fps {args.fps}: give 1 to 120 frames per second")
-    if args.deformed is not None and not (math.isfinite(args.deformed) and args.deformed > 0):
-        raise InputError(f"--deformed {args.deformed:g}: give a magnification SCALE > 0, finite "
-                         f"(e.g. --deformed 10: displacements drawn 10 times larger)")
+    if args.deformed is not None:
+        from .results.snapshots import check_deformed
+
+        check_deformed(args.deformed)
 
 
 def cmd_plot(args) -> int:

@@ -176,12 +176,17 @@ def layers(ds, field: str, frames, fluid: str = "pressure", vrange=None,
                         "solid "), norm=_range(ds, "von_mises", solid, frames, vrange))]
 
 
+def check_deformed(scale: float) -> None:
+    """A magnification of the deformed shape: finite and > 0."""
+    if not (np.isfinite(scale) and scale > 0):
+        raise InputError(f"--deformed {scale:g}: give a magnification SCALE > 0, finite (e.g. "
+                         f"--deformed 10: displacements drawn 10 times larger)")
+
+
 def deformed_layers(ds, field: str, frames, scale: float, vrange=None) -> list[Layer]:
     """The deformed shape: walls and fluid faint where they are, the solids as grey rings where
     they started, then the solids at x0 + ``scale`` (x - x0) coloured by ``field``."""
-    if not (np.isfinite(scale) and scale > 0):
-        raise InputError(f"plot: --deformed {scale:g}: give a magnification SCALE > 0, "
-                         f"finite (e.g. 10: displacements drawn 10 times larger)")
+    check_deformed(scale)
     phase = ds["phase"].values.astype(str)
     wall, solid, liquid = phase == "wall", phase == "solid", phase == "fluid"
     if not solid.any():

@@ -28,10 +28,6 @@ FORMAT = 1
 RESUMABLE_CHANGES = ("time.t_end", "threads")
 
 
-def checkpoint_path(out: Path) -> Path:
-    return out.with_name(out.name + ".checkpoint")
-
-
 @dataclass
 class Checkpoint:
     """A loaded checkpoint: ``meta`` (JSON-able) and ``arrays`` (name -> ndarray)."""

@@ -72,8 +72,9 @@ def open_run(path: str | Path, load: bool = False):
 
 
 def output_identity(path: Path) -> dict | str:
-    """{run_id, frames, samples, status} of a hydrosph output, or a phrase saying why it is not
-    one that can be continued (unreadable, a header only, not written by hydrosph)."""
+    """{run_id, frames, samples, status, config (its YAML)} of a hydrosph output, or a phrase
+    saying why it is not one that can be continued (unreadable, a header only, not written by
+    hydrosph)."""
     try:
         with netCDF4.Dataset(path) as nc:
             if "config" not in nc.ncattrs():
@@ -86,7 +87,8 @@ def output_identity(path: Path) -> dict | str:
             return {"run_id": nc.getncattr("run_id") if "run_id" in nc.ncattrs() else None,
                     "frames": int(nc["frames_written"][...]),
                     "samples": int(nc["probe_samples_written"][...]),
-                    "status": nc.getncattr("status") if "status" in nc.ncattrs() else None}
+                    "status": nc.getncattr("status") if "status" in nc.ncattrs() else None,
+                    "config": nc.getncattr("config")}
     except OSError as exc:
         return f"not a readable netCDF file: {exc.strerror or exc}"
 
@@ -98,8 +100,6 @@ WRITTEN = (("time", "frames_written"), ("probe_time", "probe_samples_written"))
 def written_counts(path: Path) -> dict[str, int]:
     """{dimension: records completely written} of an output (``frames_written``,
     ``probe_samples_written``; a file without them: none)."""
-    import netCDF4
-
     with netCDF4.Dataset(path) as nc:
         return {dim: int(nc[marker][...]) for dim, marker in WRITTEN if marker in nc.variables}
 

@@ -105,9 +105,8 @@ class Progress:
         elif force or now - self.last >= self.LINE_EVERY:
             frac = min(t / self.t_end, 1.0) if self.t_end > 0 else 1.0
             eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
-            print(f"hydrosph: t = {t:.4g} / {self.t_end:.4g} s ({100 * frac:.1f} %), "
-                  f"{sps:.0f} steps/s, wall {wall / 60:.1f} min, ETA {eta / 60:.1f} min",
-                  file=sys.stderr, flush=True)
+            say(f"t = {t:.4g} / {self.t_end:.4g} s ({100 * frac:.1f} %), {sps:.0f} steps/s, "
+                f"wall {wall / 60:.1f} min, ETA {eta / 60:.1f} min")
             self.last = now
 
     def close(self) -> None:

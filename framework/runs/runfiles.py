@@ -27,22 +27,26 @@ from ..errors import InputError, RunError
 class RunFiles:
     out: Path
 
+    def beside(self, suffix: str) -> Path:
+        """``OUT`` + ``suffix``, next to it."""
+        return self.out.with_name(self.out.name + suffix)
+
     @property
     def partial(self) -> Path:
-        return self.out.with_name(self.out.name + ".partial")
+        return self.beside(".partial")
 
     @property
     def checkpoint(self) -> Path:
-        return self.out.with_name(self.out.name + ".checkpoint")
+        return self.beside(".checkpoint")
 
     @property
     def lock(self) -> Path:
-        return self.out.with_name(self.out.name + ".lock")
+        return self.beside(".lock")
 
     @property
     def stop(self) -> Path:
         """``OUT.stop``: created by anyone, asks the run writing ``OUT`` to stop cleanly."""
-        return self.out.with_name(self.out.name + ".stop")
+        return self.beside(".stop")
 
     def remove_debris(self) -> None:
         """Temporary files a killed run can leave, and a stop request of an earlier run (hold
@@ -194,13 +198,7 @@ def copy_frames(src: Path, dst, nframe: int, nprobe: int) -> None:
     ``src`` into the open writer ``dst`` (a resumed run continues after them)."""
     import netCDF4
 
-    with netCDF4.Dataset(src) as old:
-        have = int(old["frames_written"][...]) if "frames_written" in old.variables else \
-            old.dimensions["time"].size
-        if have < nframe:
-            raise InputError(f"--resume: {src} holds {have} frames, the checkpoint expects "
-                             f"{nframe}; the files do not belong together (start again with "
-                             f"--overwrite)")
+    with netCDF4.Dataset(src) as old:   # (that it holds them: checkpoint.check_belongs)
         for v, _ in dst.frame_vars:
             if v.name not in old.variables:
                 raise InputError(f"--resume: {src} has no variable {v.name}")

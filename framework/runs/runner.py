@@ -109,10 +109,7 @@ def _already_done(files: RunFiles, source: Path | None, config) -> str | None:
     ident = output_identity(source)
     if isinstance(ident, str) or ident["status"] != "completed":
         return None
-    import netCDF4
-
-    with netCDF4.Dataset(source) as nc:
-        stored = yaml.safe_load(nc.getncattr("config"))
+    stored = yaml.safe_load(ident["config"])
     ran = stored["time"]["t_end"]
     changed = [d for d in ckpt.config_differences(stored, config.model_dump(mode="json"))
                if d != "threads"]
@@ -309,7 +306,7 @@ class TimeLoop:
         return {"next_frame": self.next_frame, "next_probe": self.next_probe,
                 "next_ckpt": self.next_ckpt, "last_sampled": self.last_sampled,
                 "nframe": self.writer.nframe, "nprobe": self.writer.nprobe,
-                "run_id": getattr(self.writer, "run_id", None),
+                "run_id": self.writer.run_id,
                 "wall": self.wall_before + _time.perf_counter() - self.wall0}
 
     def run(self) -> float:

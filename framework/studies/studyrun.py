@@ -18,6 +18,8 @@ last checkpoint (the output lock dies with the process).
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import os
 import sys
 import threading
@@ -431,14 +433,8 @@ def _result_of(name: str, fut) -> dict:
                 "wall_time_s": None}
 
 
-def _cancelled_errors() -> tuple:
-    import asyncio
-    import concurrent.futures
-
-    return (asyncio.CancelledError, concurrent.futures.CancelledError)
-
-
-_CANCELLED = _cancelled_errors()
+#: what a future of a scheduler that went away raises (dask's CancelledError is one of them)
+_CANCELLED = (asyncio.CancelledError, concurrent.futures.CancelledError)
 
 
 def scheduler_lost(results: dict, out_dir: Path, scheduler: str | None) -> RunError:

@@ -75,6 +75,33 @@ def same_results(a: Path, b: Path) -> None:
             assert eq, name
 
 
+def _cluster(env, workers: int = 1):
+    """A real `dask scheduler` and its `dask worker` processes: (address, [processes])."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    time.sleep(2.0)
+    procs += [subprocess.Popen(["dask", "worker", address, "--nthreads", "1", "--no-dashboard"],
+                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+              for _ in range(workers)]
+    return address, procs
+
+
+def _stop(procs, kill: bool = False) -> None:
+    """End the scheduler and worker processes of :func:`_cluster` (``kill``: SIGKILL)."""
+    for p in procs:
+        if kill:
+            p.kill()
+        else:
+            p.terminate()
+    for p in procs:
+        p.wait(timeout=30)
+
+
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
     """The tiny study on a LocalCluster of two worker processes, from empty caches."""
@@ -133,27 +160,14 @@ def test_the_same_study_on_a_real_dask_scheduler_gives_the_same_result(local, tm
     fresh cache folders, none with NUMBA_NUM_THREADS set."""
     spec, out, _, _ = local
     env = cold(tmp_path / "caches")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
+    address, procs = _cluster(env, workers=2)
     try:
-        time.sleep(2.0)
-        procs += [subprocess.Popen(["dask", "worker", address, "--nthreads", "1",
-                                    "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL) for _ in range(2)]
         proc = study_cmd(spec, "-o", tmp_path / "remote", "--scheduler", address, env=env)
         stdout, err = proc.communicate(timeout=600)
         assert proc.returncode == 0, err
         assert "4 of 4 variants completed" in stdout and "study: variant" not in err
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+        _stop(procs)
     same_results(out / "study.nc", tmp_path / "remote" / "study.nc")
 
 
@@ -280,22 +294,6 @@ def test_the_study_schema_is_printed(capsys):
     assert all(p.get("description") for p in schema["properties"].values())
 
 
-def _cluster(env, workers: int = 1):
-    """A real `dask scheduler` and its `dask worker` processes: (address, [processes])."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
-    time.sleep(2.0)
-    procs += [subprocess.Popen(["dask", "worker", address, "--nthreads", "1", "--no-dashboard"],
-                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-              for _ in range(workers)]
-    return address, procs
-
-
 def _long_study(tmp_path):
     return write(tmp_path / "long.yaml", f"""
         base: {RINGS}
@@ -334,10 +332,7 @@ def test_ctrl_c_on_an_external_scheduler_stops_the_runs_on_the_workers(tmp_path)
             assert ds.attrs["status"] == "interrupted"
         assert not (out / "b.nc.partial").exists()        # queued: never started
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+        _stop(procs)
 
 
 def test_a_dead_scheduler_is_said_and_nothing_is_combined(tmp_path):
@@ -357,10 +352,7 @@ def test_a_dead_scheduler_is_said_and_nothing_is_combined(tmp_path):
         assert "not started (b)" in err
         assert not (out / "study.nc").exists() and not (out / "metrics.md").exists()
     finally:
-        for p in procs:
-            p.kill()
-        for p in procs:
-            p.wait(timeout=30)
+        _stop(procs, kill=True)
 
 
 def lock_free(lock: Path) -> bool:
