@@ -124,19 +124,17 @@ def cmd_compare(args) -> int:
     for out in (args.plot, args.table):
         if out and Path(out).exists() and not args.overwrite:
             raise InputError(f"{out} already exists; choose another path or pass --overwrite")
-    import xarray as xr
+    from .runs.output import open_run, reading
 
     reg = _registry()[1]  # the case (and its reference data) is looked up here
     datasets = []
     try:
         for run in runs:
-            try:
-                datasets.append(xr.open_dataset(run))
-            except (OSError, ValueError) as exc:
-                raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
+            datasets.append(open_run(run))
         texts = []
         for k, (run, ds) in enumerate(zip(runs, datasets)):
-            table, _ = compare(ds, args.reference, registry=reg)
+            with reading(run):
+                table, _ = compare(ds, args.reference, registry=reg)
             head = f"{args.label[k]}: " if args.label else ""
             info = (f"{head}{ds.attrs.get('title', '')}\nrun: {run} (dx = "
                     f"{float(ds.attrs['dx']):g} m, {ds.sizes['particle']} particles, t = "
@@ -145,14 +143,17 @@ def cmd_compare(args) -> int:
             note = resolution_note(ds, reg)
             texts.append(info + (f"\n{note}" if note else "") + "\n\n" + table)
         labels = args.label or [str(run) for run in runs]
-        texts.append("Interface and solid, from the saved frames (min gap: the smallest "
-                     "fluid-solid distance; pair strain: the solid's neighbour pairs):\n\n"
-                     + interface_table(datasets, labels, registry=reg))
+        with reading(" or ".join(args.run)):
+            texts.append("Interface and solid, from the saved frames (min gap: the smallest "
+                         "fluid-solid distance; pair strain: the solid's neighbour pairs):\n\n"
+                         + interface_table(datasets, labels, registry=reg))
         print("\n\n".join(texts))
         if args.table:
             Path(args.table).write_text("\n\n".join(texts) + "\n")
         if args.plot:
-            print(f"figure: {plot(datasets, args.plot, args.reference, args.label, reg)}")
+            with reading(" or ".join(args.run)):
+                figure = plot(datasets, args.plot, args.reference, args.label, reg)
+            print(f"figure: {figure}")
     finally:
         for ds in datasets:
             ds.close()
@@ -356,8 +357,11 @@ def cmd_export(args) -> int:
     from .results.export import export_vtk
     from .results.postprocess import progress_printer
 
-    res = export_vtk(args.run, args.vtk, every=args.every, overwrite=args.overwrite,
-                     progress=None if args.quiet else progress_printer("export"))
+    from .runs.output import reading
+
+    with reading(args.run):
+        res = export_vtk(args.run, args.vtk, every=args.every, overwrite=args.overwrite,
+                         progress=None if args.quiet else progress_printer("export"))
     if not args.quiet:
         print(f"wrote {res['files']} VTK files to {args.vtk}: open {res['frames']} in ParaView"
               + (f" (probes: {res['probes']})" if res["probes"] else "")
@@ -392,19 +396,21 @@ def cmd_plot(args) -> int:
     if not args.quiet:
         _first_line(f"plot {args.run} -> {args.output}: reading the output, drawing")
     from .results.snapshots import animate, snapshots
+    from .runs.output import reading
 
     field = args.field or ("displacement" if args.deformed is not None else "pressure")
     common = dict(field=field, fluid=args.fluid, vrange=args.range,
                   overwrite=args.overwrite, box=args.extent, deformed=args.deformed)
-    if args.animate:
-        from .results.postprocess import progress_printer
+    with reading(args.run):
+        if args.animate:
+            from .results.postprocess import progress_printer
 
-        files = [animate(args.run, args.output, fmt=args.animate, fps=args.fps,
-                         dpi=args.dpi or 100, **common,
-                         progress=None if args.quiet else progress_printer("animate"))]
-    else:
-        files = snapshots(args.run, args.output, times=args.times, grid=args.grid,
-                          dpi=args.dpi or 150, **common)
+            files = [animate(args.run, args.output, fmt=args.animate, fps=args.fps,
+                             dpi=args.dpi or 100, **common,
+                             progress=None if args.quiet else progress_printer("animate"))]
+        else:
+            files = snapshots(args.run, args.output, times=args.times, grid=args.grid,
+                              dpi=args.dpi or 150, **common)
     if not args.quiet:
         print("wrote " + ", ".join(str(f) for f in files))
     return EXIT_OK
@@ -413,7 +419,10 @@ def cmd_plot(args) -> int:
 def cmd_status(args) -> int:
     from .runs.runstatus import format_status, run_status
 
-    info = run_status(args.run)
+    from .runs.output import reading
+
+    with reading(args.run):
+        info = run_status(args.run)
     print(json.dumps(info, indent=1) if args.json else format_status(info))
     return EXIT_OK
 

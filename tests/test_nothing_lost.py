@@ -222,6 +222,67 @@ def test_resume_of_a_completed_run_leaves_it_as_it_is(done, tmp_path, capsys):
     assert digest(out) == before and out.stat().st_mtime_ns == stamp
 
 
+# ------------------------------------------------- 10. a damaged output read by any command
+def _damaged_copies(done: Path, tmp_path: Path) -> list[Path]:
+    """Copies of a run's output with 64 bytes inverted at spread-out offsets (the file's
+    metadata and its data)."""
+    data = done.read_bytes()
+    out = []
+    for k, at in enumerate(range(2048, len(data) - 64, len(data) // 9)):
+        damaged = bytearray(data)
+        damaged[at:at + 64] = bytes(b ^ 0xFF for b in damaged[at:at + 64])
+        path = tmp_path / f"damaged{k}.nc"
+        path.write_bytes(bytes(damaged))
+        out.append(path)
+    return out
+
+
+def test_a_damaged_output_is_one_line_for_every_command(done, tmp_path, capsys):
+    """status, plot, export and compare of an output damaged in place: each either reads it
+    or refuses it with one line naming the file (exit 2; compare of the rings: no reference
+    data, also one line), never 'NetCDF: HDF error' as a
+    traceback with exit 1; at least one of the copies is refused (the damage is real)."""
+    refused = 0
+    for path in _damaged_copies(done, tmp_path):
+        for argv in (["status", str(path)], ["plot", str(path), "-o", str(tmp_path / "png"),
+                                              "-q", "--overwrite"],
+                     ["export", str(path), "--vtk", str(tmp_path / "vtk"), "-q",
+                      "--overwrite"], ["compare", str(path)]):
+            code = main(argv)
+            err = capsys.readouterr().err
+            if code != 0:
+                line = one_error_line(err)
+                assert code == 2, (argv, err)
+                assert path.name in line or "no reference data" in line, (argv, err)
+                refused += "NetCDF" in line
+    assert refused
+
+
+def test_a_read_that_fails_midway_names_the_file(done, tmp_path, monkeypatch, capsys):
+    """The netCDF library failing after the file opened (a damaged chunk read lazily) is the
+    same one line, from any of the reading commands."""
+    import hydrosph.runs.runstatus as runstatus
+
+    def broken(path):
+        raise RuntimeError("NetCDF: HDF error")
+
+    monkeypatch.setattr(runstatus, "run_status", broken)
+    assert main(["status", str(done)]) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert str(done) in line and "damaged" in line and "NetCDF: HDF error" in line
+
+
+def test_a_programming_error_is_not_taken_for_a_damaged_file(done, monkeypatch):
+    import hydrosph.runs.runstatus as runstatus
+
+    def broken(path):
+        raise RuntimeError("a bug of our own")
+
+    monkeypatch.setattr(runstatus, "run_status", broken)
+    with pytest.raises(RuntimeError, match="a bug of our own"):
+        main(["status", str(done)])
+
+
 # ----------------------------------------------------------------- 4. another study's folder
 def test_a_study_refuses_the_folder_of_another_study(tmp_path):
     def study(name, variant):
@@ -334,3 +395,16 @@ def test_open_run_counts_the_frames_before_it_reads_the_time_index(done, tmp_pat
     monkeypatch.setattr(xr, "open_dataset", writer_finishes_a_frame)
     with hydrosph.open_run(path) as ds:
         assert np.isfinite(ds.time.values).all() and ds.sizes["time"] == n - 1
+
+
+# ------------------------------------------------- 9. the progress line after a lost scheduler
+def test_variants_lost_with_the_scheduler_are_not_counted_as_failed(tmp_path):
+    from hydrosph.studies.studyrun import progress_line
+
+    results = {"a": {"status": "completed"}, "b": {"status": "lost"},
+               "c": {"status": "lost"}, "d": {"status": "failed"}}
+    line = progress_line(None, {}, set(), results, tmp_path, {})
+    assert line == "study: 1 done, 1 failed, 2 lost with the scheduler, 0 running, 0 queued"
+    del results["b"], results["c"]
+    assert progress_line(None, {}, set(), results, tmp_path, {}) == \
+        "study: 1 done, 1 failed, 0 running, 0 queued"

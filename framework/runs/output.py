@@ -20,6 +20,7 @@ resolved config, the plan, the enabled terms, dx, h, dt and the version.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import functools
 import os
@@ -33,6 +34,34 @@ import numpy as np
 from ..errors import InputError
 from .runfiles import RunFiles, write_error
 from ..fields import COMPONENT_DIMS, PHASES, frame_output
+
+
+def netcdf_failure(exc: BaseException) -> str | None:
+    """The first line of ``exc`` when the netCDF/HDF5 library raised it reading a file (a
+    damaged or truncated file: ``NetCDF: HDF error``, an attribute that cannot be opened, a
+    variable that cannot be decoded), else None: errors of hydrosph's own code stay errors."""
+    text = str(exc).strip()
+    if isinstance(exc, (RuntimeError, OSError, AttributeError, IndexError, KeyError, ValueError)) \
+            and ("NetCDF:" in text or "HDF" in text):
+        return text.splitlines()[0][:160]
+    return None
+
+
+@contextlib.contextmanager
+def reading(path: str | Path, what: str = "reading it"):
+    """Run a block that reads the output ``path``: a failure of the netCDF library there (a
+    damaged file; issue 24) is one :class:`~hydrosph.errors.InputError` naming the file, not
+    a traceback. Other errors pass unchanged."""
+    try:
+        yield
+    except InputError:
+        raise
+    except Exception as exc:
+        first = netcdf_failure(exc)
+        if first is None:
+            raise
+        raise InputError(f"{path}: damaged, {what} failed ({first}); the file cannot be read "
+                         f"whole: run it again (or use a copy)") from None
 
 
 def open_run(path: str | Path, load: bool = False):
@@ -60,8 +89,12 @@ def open_run(path: str | Path, load: bool = False):
         # would show with the NaN time it had when the index was read; issue 24)
         written = written_counts(path)
         ds = (xr.load_dataset if load else xr.open_dataset)(path, engine="netcdf4")
-    except (OSError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    except Exception as exc:
+        first = netcdf_failure(exc)
+        if first is None and isinstance(exc, (OSError, ValueError)):
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if first is None:
+            raise
         raise InputError(f"{path}: not a readable netCDF file ({first[:160]})") from None
     if "config" not in ds.attrs:
         ds.close()

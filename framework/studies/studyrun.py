@@ -472,13 +472,16 @@ def scheduler_lost(results: dict, out_dir: Path, scheduler: str | None) -> RunEr
 
 def progress_line(client, futures: dict, pending: set, results: dict, out_dir: Path,
                   t_end: dict) -> str:
-    """``study: 3 done, 1 failed, 2 running (a t=0.05/0.2 s, b -), 4 queued``."""
+    """``study: 3 done, 1 failed, 2 running (a t=0.05/0.2 s, b -), 4 queued`` (and ``N lost
+    with the scheduler`` once a scheduler went away: not failed, their files say more)."""
     running = [n for n in pending if lock_holder(RunFiles(out_dir / f"{n}.nc").lock) is not None]
     shown = []
     for n in sorted(running):
         t = variant_time(out_dir / f"{n}.nc")
         shown.append(f"{n} t={t:.3g}/{t_end[n]:g} s" if t is not None else f"{n} starting")
     done = sum(r["status"] == "completed" for r in results.values())
-    failed = len(results) - done
-    return (f"study: {done} done, {failed} failed, {len(running)} running"
+    lost = sum(r["status"] == "lost" for r in results.values())
+    failed = len(results) - done - lost
+    return (f"study: {done} done, {failed} failed, " + (f"{lost} lost with the scheduler, "
+                                                        if lost else "") + f"{len(running)} running"
             + (f" ({'; '.join(shown)})" if shown else "") + f", {len(pending) - len(running)} queued")
