@@ -37,6 +37,7 @@ _threads.preload_tbb()
 #: the wings of the framework and their modules. Before the wings a module lived at the top
 #: (``hydrosph.simulation``): those paths keep working, as aliases of the same module objects.
 WINGS = {
+    "geometry": ("shapes", "spec", "outlines", "checks"),
     "engine": ("scheduler", "codegen", "passes", "checks", "neighbours", "schedule",
                "subcycle", "jit", "threads", "listening"),
     "runs": ("runner", "simulation", "bodies", "selection", "particles", "checkpoint",
@@ -45,7 +46,8 @@ WINGS = {
     "results": ("validation", "snapshots", "export", "postprocess", "references"),
     "studies": ("study", "studyrun", "studyresult", "convergence"),
 }
-_MOVED = {f"{__name__}.{m}": f"{__name__}.{w}.{m}" for w, ms in WINGS.items() for m in ms}
+_MOVED = {f"{__name__}.{m}": f"{__name__}.{w}.{m}" for w, ms in WINGS.items() for m in ms
+          if w != "geometry"}  # (new with issue 21: it never lived at the top)
 
 
 class _ModuleAlias:

@@ -9,6 +9,7 @@ names each offending field, what was given and what is expected.
 
 from __future__ import annotations
 
+import contextvars
 import re
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
@@ -470,6 +471,12 @@ def validate_config(raw: dict, registry: Registry, source: str = "config"):
     return cfg
 
 
+#: the folder of the config file being validated: files a config names (an outline's
+#: ``file:``) are found relative to it; None for a config given as a dict (then: the cwd)
+SOURCE_DIR: contextvars.ContextVar[Path | None] = contextvars.ContextVar("SOURCE_DIR",
+                                                                        default=None)
+
+
 def load_config(path: str | Path | dict, overrides: list[str] | None = None, registry=None):
     """Read, override and validate a config. ``path`` may also be a dict (already parsed;
     YAML text: ``load_config(hydrosph.config.yaml_load(text))``); ``overrides`` is a list of
@@ -487,7 +494,12 @@ def load_config(path: str | Path | dict, overrides: list[str] | None = None, reg
     else:
         raw, source = read_yaml(_config_path(path)), str(path)
     raw = apply_overrides(raw, overrides)
-    return validate_config(raw, registry, source)
+    folder = None if isinstance(path, dict) else Path(path).resolve().parent
+    token = SOURCE_DIR.set(folder)
+    try:
+        return validate_config(raw, registry, source)
+    finally:
+        SOURCE_DIR.reset(token)
 
 
 def _config_path(path) -> Path:

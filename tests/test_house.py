@@ -91,7 +91,7 @@ def test_the_rules_see_a_real_cycle(tmp_path):
 #: the plugin contract at the top level; each wing imports only the layers before it. The
 #: package's __init__ (the Python API), __main__ and the command line are the front door and
 #: may import anything; hydrosph.testing, shipped for plugin authors, sits beside them.
-LAYERS = ("contract", "engine", "runs", "results", "studies")
+LAYERS = ("contract", "geometry", "engine", "runs", "results", "studies")
 CONTRACT = {"hookspecs", "pluginmanager", "registry", "terms", "kinds", "params", "fields",
             "errors", "config"}
 FRONT = {"hydrosph", "hydrosph.__main__", "hydrosph.cli"}

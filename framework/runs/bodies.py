@@ -122,7 +122,7 @@ def build_particles(config, registry, geometry: CaseGeometry, dx: float) -> Part
         A["group"][sl] = g
         A["phase"][sl] = PHASES.index(cls.phase)
         A["mat"][sl] = list(config.materials).index(b.material)
-        A["fixed"][sl] = b.fixed
+        A["fixed"][sl] = b.fixed | (cls.phase == "wall")  # walls never move
         k += b.n
     init = InitialState(A, rows)
     for name, params in config.enabled_terms().items():

@@ -1,0 +1,174 @@
+"""Your own problem from YAML: ``case: {type: bodies, bodies: {...}}``.
+
+Each body is a material and a shape (:mod:`hydrosph.geometry.spec`), filled on its own
+lattice, with an optional clamp (a shape: the solid's particles inside it never move) and an
+initial state (a uniform velocity or a rigid rotation; for water a hydrostatic start below
+a free surface). Bodies of a ``wall`` material are fixed whole; their shape is usually
+``walls: {around: ..., layers: 3, open: [top]}``. Probes and gauges are the config's own
+``probes:`` (a body and a point: its nearest particle) and ``gauges:`` (x of a water-level
+line), as for every case. The geometry is checked when it is built (``hydrosph preview``,
+``validate``, ``run``): empty bodies, bodies that overlap, a clamp that holds no particle,
+water outside the walls, a body 100 times larger than the rest (a unit slip).
+
+Example (a tank with a clamped elastic baffle; configs/baffle_tank.yaml)::
+
+    case:
+      type: bodies
+      bodies:
+        water: {material: water, shape: {subtract: [{rectangle: [0, 0, 0.6, 0.2]}, baffle]},
+                initial: {hydrostatic: {free_surface: 0.2}}}
+        baffle: {material: rubber, shape: {rectangle: [0.29, -0.006, 0.31, 0.1]},
+                 clamp: {rectangle: [0.29, -0.006, 0.31, 0.0]}}
+        walls: {material: wall,
+                shape: {subtract: [{walls: {around: {rectangle: [0, 0, 0.6, 0.3]},
+                                            open: [top]}}, baffle]}}
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Union
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from hydrosph.errors import ConfigError
+from hydrosph.geometry import LATTICES, cell_volume
+from hydrosph.geometry.checks import check_geometry
+from hydrosph.geometry.spec import ShapeSpec, build_shape, names_in
+from hydrosph.kinds import Case
+from hydrosph.params import Params, field_error
+from hydrosph.particles import Body, BodyEstimate, CaseEstimate, CaseGeometry
+from hydrosph.pluginmanager import hookimpl
+
+Point = tuple[float, float]
+#: up to this many particles the estimate builds the geometry (its checks run and its counts
+#: are exact: ``validate`` says what ``preview`` and ``run`` would); above, counts from areas
+BUILD_TO_COUNT = 3_000_000
+
+
+class RotationArgs(Params):
+    centre: Point = Field(description="centre of the rotation [x, y] [m]")
+    omega: float = Field(description="angular velocity [rad s-1], counter-clockwise positive")
+
+
+class HydrostaticArgs(Params):
+    free_surface: float = Field(description="height y of the water's free surface [m]: the "
+                                "body starts with rho = rho0 + rho0 g (surface - y) / c0^2 "
+                                "(Eq 8), when gravity is enabled")
+
+
+class InitialSpec(Params):
+    velocity: Point = Field((0.0, 0.0), description="uniform initial velocity [m s-1]")
+    rotation: RotationArgs | None = Field(None, description="a rigid rotation, added to "
+                                          "`velocity`: v = omega x (x - centre)")
+    hydrostatic: HydrostaticArgs | None = Field(None, description="for water: start in "
+                                                "hydrostatic balance below this free surface")
+
+
+class BodySpec(Params):
+    material: str = Field(description="name of the body's material under `materials:`")
+    shape: ShapeSpec = Field(description="the region the body fills (a shape: rectangle, "
+                             "circle, annulus, polygon, file, union, subtract, walls)")
+    lattice: Literal[LATTICES] = Field(  # type: ignore[valid-type]
+        "square", description="particle lattice: square (spacing dx) or hexagonal (rows "
+        "sqrt(3)/2 dx apart, every other one moved dx/2)")
+    offset: Union[Point, None] = Field(None, description="shift of the body's lattice [m] "
+                                       "(default: the lattice anchored on the shape)")
+    clamp: Union[ShapeSpec, None] = Field(None, description="a region of the body whose "
+                                          "particles are fixed (a solid's clamp)")
+    initial: InitialSpec = Field(default_factory=InitialSpec,
+                                 description="initial velocity / rotation / hydrostatic start")
+
+
+class BodiesParams(Params):
+    type: Literal["bodies"] = "bodies"
+    bodies: dict[str, BodySpec] = Field(min_length=1, description="the bodies by name, in "
+                                        "the order their particles are stored")
+
+    @model_validator(mode="after")
+    def _names(self):
+        known = list(self.bodies)
+        for name, body in self.bodies.items():
+            refs = names_in(body.shape) + (names_in(body.clamp) if body.clamp else [])
+            for ref in refs:
+                if ref == name or ref not in known:
+                    why = "a body cannot refer to itself" if ref == name else \
+                        f"no body is called {ref!r}; bodies: {', '.join(known)}"
+                    raise field_error(f"bodies.{name}.shape", why)
+        return self
+
+
+def body_shapes(p: BodiesParams, dx: float) -> dict:
+    """{body name: Shape}, each built once; a name inside a shape is that body's shape."""
+    shapes: dict = {}
+    pending = dict(p.bodies)
+    while pending:
+        ready = [n for n, b in pending.items() if set(names_in(b.shape)) <= set(shapes)]
+        if not ready:
+            raise ConfigError(f"case.bodies: the shapes of {', '.join(pending)} refer to each "
+                              f"other in a circle; one of them must be given as a shape")
+        for n in ready:
+            shapes[n] = build_shape(pending.pop(n).shape, dx, shapes)
+    return {n: shapes[n] for n in p.bodies}
+
+
+def _velocity(spec: InitialSpec, x: np.ndarray) -> np.ndarray:
+    v = np.zeros_like(x)
+    v[:] = spec.velocity
+    if spec.rotation is not None:
+        r = x - np.asarray(spec.rotation.centre)
+        v[:, 0] -= spec.rotation.omega * r[:, 1]
+        v[:, 1] += spec.rotation.omega * r[:, 0]
+    return v
+
+
+class Bodies(Case):
+    """Bodies built from shapes in YAML (docs/own-problem.md)."""
+
+    type = "bodies"
+    Params = BodiesParams
+
+    @staticmethod
+    def build(p: BodiesParams, dx: float) -> CaseGeometry:
+        shapes = body_shapes(p, dx)
+        bodies, hydrostatic = [], {}
+        for name, spec in p.bodies.items():
+            x = shapes[name].sample(dx, spec.lattice, spec.offset)
+            fixed = None
+            if spec.clamp is not None:
+                fixed = build_shape(spec.clamp, dx, shapes).contains(x)
+            volume = None if spec.lattice == "square" else cell_volume(dx, spec.lattice)
+            bodies.append(Body(name, spec.material, x, v=_velocity(spec.initial, x),
+                               fixed=fixed, volume=volume))
+            if spec.initial.hydrostatic is not None:
+                hydrostatic[name] = spec.initial.hydrostatic.free_surface
+        check_geometry(bodies, shapes, p, dx)
+        return CaseGeometry(bodies=bodies, hydrostatic=hydrostatic)
+
+    @staticmethod
+    def estimate(p: BodiesParams, dx: float) -> CaseEstimate:
+        """Counts from the geometry built and checked, up to ``BUILD_TO_COUNT`` particles;
+        above, from the shapes (exact for rectangles, circles and annuli on the square
+        lattice, area / cell area otherwise); across: each shape's thinnest size over dx; the
+        largest initial speed from the initial velocities and rotations."""
+        shapes = body_shapes(p, dx)
+        counts = {n: shapes[n].count(dx, spec.lattice) for n, spec in p.bodies.items()}
+        if sum(counts.values()) <= BUILD_TO_COUNT:  # small enough: built, checked, counted
+            counts = {b.name: b.n for b in Bodies.build(p, dx).bodies}
+        out, speed = [], 0.0
+        for name, spec in p.bodies.items():
+            shape = shapes[name]
+            out.append(BodyEstimate(name, spec.material, counts[name], shape.thickness() / dx))
+            v = float(np.hypot(*spec.initial.velocity))
+            if spec.initial.rotation is not None:
+                lo, hi = shape.bounds()
+                c = np.asarray(spec.initial.rotation.centre)
+                reach = np.max(np.abs(np.stack([lo - c, hi - c])), axis=0)
+                v += abs(spec.initial.rotation.omega) * float(np.hypot(*reach))
+            speed = max(speed, v)
+        return CaseEstimate(tuple(out), speed)
+
+
+@hookimpl
+def hydrosph_register_cases(registry):
+    registry.add_case(Bodies)
