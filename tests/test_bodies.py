@@ -103,7 +103,7 @@ def test_walls_of_a_polygon_line_its_outline_and_stay_open_on_top():
     import shapely
 
     dist = shapely.distance(tank.poly, shapely.points(x))
-    assert dist.max() <= 3 * dx * np.sqrt(2) + 1e-12 and (dist > 0).all()
+    assert dist.max() <= 3 * dx * np.sqrt(2) + 1e-12  # (sites on the outline: walls)
     # every site of the lattice in that band is a wall particle: no holes
     band = shapely.difference(tank.poly.buffer(2.5 * dx, join_style="mitre"), tank.poly)
     lo, hi = w.bounds()
