@@ -43,7 +43,7 @@ WINGS = {
     "runs": ("runner", "simulation", "bodies", "selection", "particles", "checkpoint",
              "runfiles", "runstatus", "output", "preflight", "diagnostics", "progress",
              "stopping"),
-    "results": ("validation", "snapshots", "export", "postprocess", "references"),
+    "results": ("validation", "snapshots", "export", "postprocess", "references", "preview"),
     "studies": ("study", "studyrun", "studyresult", "convergence"),
 }
 _MOVED = {f"{__name__}.{m}": f"{__name__}.{w}.{m}" for w, ms in WINGS.items() for m in ms

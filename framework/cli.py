@@ -109,6 +109,24 @@ def cmd_plan(args) -> int:
     return EXIT_OK
 
 
+def cmd_preview(args) -> int:
+    """Build the particles (no compiling), check them, draw them and list the bodies."""
+    _first_line(f"preview {args.config}: loading the plugins, checking the config, building "
+                f"the particles", at_once=True)
+    from .results.preview import body_table, check_png, preview
+    from .runs.bodies import build_geometry
+    from .runs.preflight import preflight
+
+    check_png(args.output, args.overwrite)
+    cfg = _load(args)
+    reg = _registry()[1]
+    preflight(cfg, reg, **_safety(args))  # resolution and memory, and the geometry's checks
+    geo = build_geometry(cfg, reg, None, cfg.dx)
+    print(body_table(geo, cfg))
+    print(f"wrote {preview(geo, cfg, args.output, args.overwrite)}")
+    return EXIT_OK
+
+
 def cmd_compare(args) -> int:
     from .errors import InputError
     from .results.validation import compare, interface_table, plot, resolution_note
@@ -427,24 +445,34 @@ def cmd_status(args) -> int:
     return EXIT_OK
 
 
+def _with_config(sp):
+    """The arguments of every command that reads a config (run, validate, plan, preview)."""
+    sp.add_argument("config", help="YAML config file")
+    sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config value, e.g. --set dx=0.001 (repeatable)")
+    sp.add_argument("--unsafe-dt", action="store_true", help="allow a time.dt above the "
+                    "stability limit h/(c+|v|max) (the run will likely blow up)")
+    sp.add_argument("--unsafe-dx", action="store_true", help="allow a dx that leaves a "
+                    "body fewer than 3 particles across (at least 1)")
+    sp.add_argument("--memory-budget", metavar="SIZE", help="memory the run may use, e.g. "
+                    "8G or 512M (default: the memory available now)")
+    return sp
+
+
+def _preview_parser(pv) -> None:
+    pv.add_argument("-o", "--output", default="geometry.png", help="PNG file (default: "
+                    "geometry.png)")
+    pv.add_argument("--overwrite", action="store_true", help="replace an existing picture")
+    pv.set_defaults(func=cmd_preview)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     p = argparse.ArgumentParser(prog="hydrosph", description="Composable SPH for hydro-elastic FSI.")
     p.add_argument("--version", action="version", version=f"hydrosph {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-
-    def with_config(sp):
-        sp.add_argument("config", help="YAML config file")
-        sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a config value, e.g. --set dx=0.001 (repeatable)")
-        sp.add_argument("--unsafe-dt", action="store_true", help="allow a time.dt above the "
-                        "stability limit h/(c+|v|max) (the run will likely blow up)")
-        sp.add_argument("--unsafe-dx", action="store_true", help="allow a dx that leaves a "
-                        "body fewer than 3 particles across (at least 1)")
-        sp.add_argument("--memory-budget", metavar="SIZE", help="memory the run may use, e.g. "
-                        "8G or 512M (default: the memory available now)")
-        return sp
+    with_config = _with_config
 
     r = with_config(sub.add_parser("run", help="run a simulation"))
     r.add_argument("-o", "--output", help="netCDF output file (default: CONFIG_STEM.nc)")
@@ -464,6 +492,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--no-compile", action="store_true",
                     help="skip the compilation (quicker; compile errors then show at `run`)")
     pl.set_defaults(func=cmd_plan)
+    _preview_parser(with_config(sub.add_parser(
+        "preview", help="build the particles a config makes (nothing compiled or run), check "
+        "the geometry, draw them by body with clamps, probes and gauges (PNG) and list the "
+        "bodies")))
     c = sub.add_parser("compare", help="compare a run's probes with the reference data its "
                        "case declares: peak, time of peak, RMS; plot")
     c.add_argument("run", nargs="+", help="netCDF output(s) of `hydrosph run` (several runs of "

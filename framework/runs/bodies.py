@@ -20,6 +20,10 @@ from ..kinds import material_properties, material_speeds
 from .particles import Body, CaseGeometry, ParticleStore, ProbeRef
 
 
+#: a probe's point must lie within this many dx of a particle of its body
+PROBE_REACH = 3.0
+
+
 def build_geometry(config, registry, bodies: list[Body] | None, dx: float) -> CaseGeometry:
     """The bodies (the user's, or built by the config's case), probes and gauges, checked."""
     if bodies is not None:
@@ -46,7 +50,13 @@ def build_geometry(config, registry, bodies: list[Body] | None, dx: float) -> Ca
             raise ConfigError(f"probes.{name}.body: unknown body '{pc.body}'; bodies: "
                               f"{', '.join(names)}")
         body = geo.bodies[names.index(pc.body)]
-        k = int(np.argmin(np.sum((body.x - np.asarray(pc.near)) ** 2, axis=1)))
+        d2 = np.sum((body.x - np.asarray(pc.near)) ** 2, axis=1)
+        k = int(np.argmin(d2))
+        if d2[k] > (PROBE_REACH * dx) ** 2:
+            raise ConfigError(f"probes.{name}.near: ({pc.near[0]:g}, {pc.near[1]:g}) is "
+                              f"{np.sqrt(d2[k]):.3g} m from the nearest particle of body "
+                              f"'{pc.body}' (more than {PROBE_REACH:g} dx): the probe would "
+                              f"track a particle elsewhere; give a point on the body")
         geo.probes[name] = ProbeRef(pc.body, k)
     for name, gc in config.gauges.items():
         geo.gauges[name] = float(gc.x)
