@@ -407,9 +407,12 @@ def _unwrap(ann) -> list:
 def _shown(loc: tuple, raw) -> tuple:
     """The location as the user wrote it: without union tags (``materials.x.elastic_solid.y``)."""
     out, node = [], raw
-    for part in loc:
+    for k, part in enumerate(loc):
         if isinstance(node, dict) and part not in node and node.get("type") == part:
             continue  # pydantic's discriminated-union tag
+        if isinstance(node, dict) and loc[k + 1:k + 2] == (part,) and (
+                node.get("type") == part or list(node) == [part]):
+            continue  # a tag that is also the next key (case type bodies, a shape's one key)
         out.append(part)
         node = node.get(part) if isinstance(node, dict) else (
             node[part] if isinstance(node, list) and isinstance(part, int) and part < len(node)

@@ -112,3 +112,140 @@ def test_walls_of_a_polygon_line_its_outline_and_stay_open_on_top():
     sites = lattice_sites(lo, hi, dx, tank.anchor(), tank.shift)
     inside = shapely.contains_xy(band, sites[:, 0], sites[:, 1]) & (sites[:, 1] < 0.4)
     assert inside.sum() > 0 and w.contains(sites[inside]).all()
+
+
+# ------------------------------------------------------------------- geometry mistakes
+import copy  # noqa: E402
+
+import yaml  # noqa: E402
+
+from hydrosph.cli import main  # noqa: E402
+from hydrosph.config import yaml_load  # noqa: E402
+
+BAFFLE = yaml_load((ROOT / "configs" / "baffle_tank.yaml").read_text())
+
+
+def _bodies(cfg):
+    return cfg["case"]["bodies"]
+
+
+def _set(path, value):
+    def edit(cfg, tmp):
+        *head, last = path.split(".")
+        node = _bodies(cfg)
+        for key in head:
+            node = node[int(key)] if isinstance(node, list) else node[key]
+        node[last] = value
+    return edit
+
+
+def _overlap(cfg, tmp):
+    _bodies(cfg)["water"]["shape"] = {"rectangle": [0.0, 0.0, 0.6, 0.2]}
+
+
+def _outside(cfg, tmp):
+    _bodies(cfg)["water"]["shape"] = {"subtract": [{"rectangle": [0.0, 0.0, 0.7, 0.2]},
+                                                   "baffle"]}
+
+
+def _file(name, text, key="water", scale=None):
+    def edit(cfg, tmp):
+        path = tmp / name
+        (path.write_bytes if isinstance(text, bytes) else path.write_text)(text)
+        spec = {"path": str(path)} if scale is None else {"path": str(path), "scale": scale}
+        _bodies(cfg)[key]["shape"] = {"file": spec}
+    return edit
+
+
+def _open_dxf(cfg, tmp):
+    import ezdxf
+
+    doc = ezdxf.new()
+    doc.modelspace().add_lwpolyline([(0, 0), (0.6, 0), (0.6, 0.2)], close=False)
+    doc.saveas(tmp / "open.dxf")
+    _bodies(cfg)["water"]["shape"] = {"file": str(tmp / "open.dxf")}
+
+
+def _seam(cfg, tmp):
+    """Two discs whose lattices (through their centres) do not line up."""
+    _bodies(cfg)["baffle"]["shape"] = {"union": [
+        {"circle": {"centre": [0.3, 0.05], "radius": 0.03}},
+        {"circle": {"centre": [0.3251, 0.0513], "radius": 0.03}}]}
+    _bodies(cfg)["baffle"]["clamp"] = {"circle": {"centre": [0.3, 0.05], "radius": 0.01}}
+    _bodies(cfg)["water"]["shape"] = {"rectangle": [0.0, 0.0, 0.2, 0.2]}
+    _bodies(cfg)["walls"]["shape"] = {"walls": {"around": {"rectangle": [0.0, 0.0, 0.6, 0.3]},
+                                                "open": ["top"]}}
+
+
+MISTAKES = [
+    ("bodies that overlap", _overlap, ["case.bodies.", "overlaps body", "subtract"]),
+    ("water outside the walls", _outside, ["case.bodies.water.shape", "outside the walls"]),
+    ("a self-crossing polygon", _set("water.shape", {"polygon": [[0, 0], [0.6, 0.2], [0.6, 0],
+                                                                 [0, 0.2]]}),
+     ["case.bodies.water.shape.polygon", "not simple"]),
+    ("a polygon of two vertices", _set("water.shape", {"polygon": [[0, 0], [0.6, 0.2]]}),
+     ["case.bodies.water.shape.polygon"]),
+    ("a shape empty at this dx", _set("baffle.shape", {"subtract": [
+        {"rectangle": [0.29, -0.015, 0.31, 0.1]}, {"rectangle": [0.2, -0.1, 0.4, 0.2]}]}),
+     ["case.bodies.baffle.shape", "holds no particle"]),
+    ("a baffle thinner than 3 particles", _set("baffle.shape", {"rectangle": [0.295, -0.015,
+                                                                              0.305, 0.1]}),
+     ["baffle", "across"]),
+    ("an unreadable outline file", _file("junk.dxf", b"\x00\xff" * 500),
+     ["case.bodies.water.shape.file", "junk.dxf"]),
+    ("an open outline", _open_dxf, ["case.bodies.water.shape.file", "open"]),
+    ("a missing outline file", _set("water.shape", {"file": "no/such/outline.csv"}),
+     ["case.bodies.water.shape.file", "no such file"]),
+    ("a CSV with a line that is not numbers", _file("bad.csv", "x,y\n0,0\n0.6,0\nfoo,bar\n"),
+     ["case.bodies.water.shape.file", "line 4"]),
+    ("an SVG without a closed path", _file("open.svg", '<svg xmlns="http://www.w3.org/2000/'
+                                           'svg"><path d="M 0 0 L 10 0 L 10 10"/></svg>'),
+     ["case.bodies.water.shape.file", "none closed"]),
+    ("an outline in mm (a unit slip)", _file("mm.csv", "0,0\n600,0\n600,200\n0,200\n"),
+     ["case.bodies.water.shape", "times the next largest", "mm"]),
+    ("a clamp that holds no particle", _set("baffle.clamp", {"rectangle": [0.0, 0.25, 0.1,
+                                                                            0.3]}),
+     ["case.bodies.baffle.clamp", "holds none"]),
+    ("a body name that does not exist", _set("water.shape", {"subtract": [
+        {"rectangle": [0.0, 0.0, 0.6, 0.2]}, "bafle"]}), ["case.bodies.water.shape", "bafle"]),
+    ("a body that refers to itself", _set("water.shape", {"subtract": [
+        {"rectangle": [0.0, 0.0, 0.6, 0.2]}, "water"]}), ["case.bodies.water.shape", "itself"]),
+    ("a misspelt shape", _set("water.shape", {"rectangel": [0.0, 0.0, 0.6, 0.2]}),
+     ["case.bodies.water.shape", "one key, one of rectangle"]),
+    ("a rectangle given the wrong way round", _set("water.shape", {"rectangle": [0.6, 0.0, 0.0,
+                                                                                 0.2]}),
+     ["case.bodies.water.shape.rectangle", "x0 < x1"]),
+    ("an annulus whose inner radius is the outer", _set("baffle.shape", {"annulus": {
+        "centre": [0.3, 0.1], "inner": 0.05, "outer": 0.05}}),
+     ["case.bodies.baffle.shape.annulus", "inner"]),
+    ("a wall side that does not exist", _set("walls.shape.subtract.0.walls.open", ["up"]),
+     ["case.bodies.walls.shape", "open"]),
+    ("union parts whose lattices do not line up", _seam,
+     ["case.bodies.baffle.shape", "closer than dx/2"]),
+    ("a probe away from its body", lambda cfg, tmp: cfg["probes"].update(
+        {"lost": {"body": "baffle", "near": [0.1, 0.25]}}), ["probes.lost.near", "baffle"]),
+]
+
+
+@pytest.mark.parametrize("what, edit, says", MISTAKES, ids=[m[0] for m in MISTAKES])
+@pytest.mark.parametrize("command", ["run", "preview"])
+def test_a_geometry_mistake_is_one_message_exit_2_nothing_written(what, edit, says, command,
+                                                                  tmp_path, capsys):
+    cfg = copy.deepcopy(BAFFLE)
+    edit(cfg, tmp_path)
+    path = tmp_path / "case.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    out = tmp_path / ("out.nc" if command == "run" else "out.png")
+    code = main([command, str(path), "-o", str(out), "-q"] if command == "run" else
+                [command, str(path), "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err and "error" in err
+    for phrase in says:
+        assert phrase in err, (phrase, err)
+    assert not out.exists() and not Path(str(out) + ".partial").exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.suffix in (".nc", ".png")) == []
+
+
+def test_the_mistakes_are_at_least_fifteen():
+    assert len(MISTAKES) >= 15

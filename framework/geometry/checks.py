@@ -47,9 +47,9 @@ def check_geometry(bodies, shapes: dict[str, Shape], params, dx: float) -> None:
         if params.bodies[b.name].clamp is not None and not np.any(b.fixed):
             raise ConfigError(f"case.bodies.{b.name}.clamp: holds none of the body's "
                               f"{b.n} particles; give a region that overlaps the body")
-    _check_overlap(bodies, dx)
+    check_units(shapes)
     _check_inside_walls(bodies, shapes)
-    _check_units(bodies, shapes)
+    _check_overlap(bodies, dx)
 
 
 def _check_overlap(bodies, dx: float) -> None:
@@ -92,10 +92,12 @@ def _check_inside_walls(bodies, shapes) -> None:
                               f"{_where(b.x[out[0]])}; move it inside or widen the walls")
 
 
-def _check_units(bodies, shapes) -> None:
-    if len(bodies) < 2:
+def check_units(shapes: dict[str, Shape]) -> None:
+    """A body :data:`UNIT_SLIP` times larger than the next largest is refused (from the
+    shapes alone: the estimate checks it before counting particles)."""
+    if len(shapes) < 2:
         return
-    sizes = sorted(((shapes[b.name].size(), b.name) for b in bodies), reverse=True)
+    sizes = sorted(((s.size(), n) for n, s in shapes.items()), reverse=True)
     (big, name), (next_, other) = sizes[0], sizes[1]
     if next_ > 0 and big >= UNIT_SLIP * next_:
         raise ConfigError(f"case.bodies.{name}.shape: {big:.4g} m across, {big / next_:.0f} "

@@ -129,12 +129,12 @@ class FileArgs(Params):
 
 
 class FileSpec(Params):
-    file: Union[FileArgs, str] = Field(description="an outline file, or {path, scale, offset}")
+    file: FileArgs = Field(description="an outline file (its path), or {path, scale, offset}")
 
-    @field_validator("file")
+    @field_validator("file", mode="before")
     @classmethod
     def _args(cls, v):
-        return FileArgs(path=v) if isinstance(v, str) else v
+        return {"path": v} if isinstance(v, str) else v
 
     def build(self, dx, named):
         return Polygon(self.file.vertices(), name=Path(self.file.path).name)

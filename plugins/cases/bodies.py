@@ -33,7 +33,7 @@ from pydantic import Field, model_validator
 
 from hydrosph.errors import ConfigError
 from hydrosph.geometry import LATTICES, cell_volume
-from hydrosph.geometry.checks import check_geometry
+from hydrosph.geometry.checks import check_geometry, check_units
 from hydrosph.geometry.spec import ShapeSpec, build_shape, names_in
 from hydrosph.kinds import Case
 from hydrosph.params import Params, field_error
@@ -152,6 +152,7 @@ class Bodies(Case):
         lattice, area / cell area otherwise); across: each shape's thinnest size over dx; the
         largest initial speed from the initial velocities and rotations."""
         shapes = body_shapes(p, dx)
+        check_units(shapes)  # before a count that a unit slip makes absurd
         counts = {n: shapes[n].count(dx, spec.lattice) for n, spec in p.bodies.items()}
         if sum(counts.values()) <= BUILD_TO_COUNT:  # small enough: built, checked, counted
             counts = {b.name: b.n for b in Bodies.build(p, dx).bodies}
