@@ -69,7 +69,9 @@ def _check_overlap(bodies, dx: float) -> None:
                           f"(or let them not overlap)")
     raise ConfigError(f"case.bodies.{b}.shape: overlaps body '{a}' at {_where(x[i])} "
                       f"(particles closer than dx/2); subtract one from the other, e.g. "
-                      f"shape: {{subtract: [..., {a}]}}")
+                      f"shape: {{subtract: [..., {a}]}} (a rectangle is filled with "
+                      f"round(size / dx) rows: a size that is not a multiple of dx overhangs "
+                      f"its box by up to dx/2)")
 
 
 def _check_inside_walls(bodies, shapes) -> None:

@@ -134,6 +134,14 @@ def build_particles(config, registry, geometry: CaseGeometry, dx: float) -> Part
         A["mat"][sl] = list(config.materials).index(b.material)
         A["fixed"][sl] = b.fixed | (cls.phase == "wall")  # walls never move
         k += b.n
+    for r, b in zip(rows, bodies):
+        if r.name in geometry.motions and (r.phase == "fluid" or r.phase == "solid"
+                                           and not np.any(b.fixed)):
+            raise ConfigError(f"case.bodies.{r.name}.motion: a prescribed motion moves a wall "
+                              f"body, or the clamp of a solid (a baffle in a sloshing tank "
+                              f"moves with the tank); '{r.name}' is {r.phase} ({r.material})"
+                              + (" without a clamp" if r.phase == "solid" else "")
+                              + ": give it a wall material or a clamp, or no motion")
     init = InitialState(A, rows)
     for name, params in config.enabled_terms().items():
         term = registry.terms[name].obj

@@ -134,6 +134,8 @@ class CaseGeometry:
     #: fluid body name -> height [m] of its free surface: the body starts in hydrostatic
     #: balance, rho = rho0 + rho0 |g| (surface - y) / c0^2 (Eq 8), when gravity is enabled
     hydrostatic: dict[str, float] = field(default_factory=dict)
+    #: wall body name -> its prescribed motion (:class:`hydrosph.runs.motion.Motion`)
+    motions: dict = field(default_factory=dict)
 
 
 _FIELDS_PREFIX = "Fields__"

@@ -19,6 +19,7 @@ from ..engine import jit
 from .bodies import build_geometry, build_particles
 from .checkpoint import bodies_hash
 from .diagnostics import Diagnostics
+from .motion import Moving
 from ..fields import SOLID, WALL
 from ..engine.neighbours import NeighbourList
 from .particles import Body
@@ -88,6 +89,9 @@ class Simulation:
         self.refresh_rows()
         if self.solid is not None:
             self.timings["solid substeps"] = 0.0
+        self.moving = Moving(self, self.particles.geometry.motions)  # walls on a motion
+        if self.moving:
+            self.moving.apply(self, 0.0)
         self.apply_constraints()  # the initial state obeys the bounds too
         self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 
@@ -225,6 +229,8 @@ class Simulation:
         self.prepare_step()
         t0 = _time.perf_counter()
         self.integrator.step(self, dt)
+        if self.moving:  # where their motion puts them (they drifted with v(t) meanwhile)
+            self.moving.apply(self, self.t + dt)
         self.timings["integrate"] += _time.perf_counter() - t0
         self.apply_constraints()
         self.step_count += 1

@@ -29,7 +29,7 @@ from __future__ import annotations
 from typing import Literal, Union
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from hydrosph.errors import ConfigError
 from hydrosph.geometry import LATTICES, cell_volume
@@ -65,6 +65,73 @@ class InitialSpec(Params):
                                                 "hydrostatic balance below this free surface")
 
 
+class TranslateArgs(Params):
+    amplitude: Point = Field(description="displacement amplitude [ax, ay] [m]: d(t) = a sin(2 pi "
+                             "t / period + phase)")
+    period: float = Field(gt=0, description="period [s]")
+    phase: float = Field(0.0, description="phase [rad]")
+
+
+class RotateArgs(Params):
+    centre: Point = Field(description="centre of the rotation [x, y] [m]")
+    amplitude: float = Field(description="angle amplitude [rad]: theta(t) = A sin(2 pi t / "
+                             "period + phase), counter-clockwise positive")
+    period: float = Field(gt=0, description="period [s]")
+    phase: float = Field(0.0, description="phase [rad]")
+
+
+class TableArgs(Params):
+    path: str = Field(description="CSV of t [s], dx [m], dy [m] and optionally angle [rad] "
+                      "rows, linearly interpolated (relative to the config's folder)")
+    centre: Point = Field((0.0, 0.0), description="centre of the table's rotation [m]")
+
+    @field_validator("path")
+    @classmethod
+    def _readable(cls, v):
+        from pathlib import Path
+
+        from hydrosph.config import SOURCE_DIR
+        from hydrosph.runs.motion import read_table
+
+        path = Path(v).expanduser()
+        if not path.is_absolute():
+            path = (SOURCE_DIR.get() or Path.cwd()) / path
+        if not path.is_file():
+            raise ValueError(f"{path}: no such file")
+        try:
+            read_table(path)
+        except (ValueError, OSError, UnicodeError) as exc:
+            raise ValueError(f"{path.name}: {exc}") from None
+        return str(path.resolve())
+
+
+class MotionSpec(Params):
+    """One of ``translate``, ``rotate``, ``table``."""
+
+    translate: TranslateArgs | None = Field(None, description="a sine translation")
+    rotate: RotateArgs | None = Field(None, description="a sine rotation about a centre")
+    table: TableArgs | None = Field(None, description="a time table (CSV)")
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("translate", "rotate", "table") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of translate, rotate, table (got "
+                             f"{', '.join(given) or 'none'})")
+        return self
+
+    def motion(self):
+        from hydrosph.runs.motion import Rotate, Table, Translate, read_table
+
+        if self.translate is not None:
+            t = self.translate
+            return Translate(t.amplitude, t.period, t.phase)
+        if self.rotate is not None:
+            r = self.rotate
+            return Rotate(r.centre, r.amplitude, r.period, r.phase)
+        return Table(read_table(self.table.path), self.table.centre)
+
+
 class BodySpec(Params):
     material: str = Field(description="name of the body's material under `materials:`")
     shape: ShapeSpec = Field(description="the region the body fills (a shape: rectangle, "
@@ -78,6 +145,8 @@ class BodySpec(Params):
                                           "particles are fixed (a solid's clamp)")
     initial: InitialSpec = Field(default_factory=InitialSpec,
                                  description="initial velocity / rotation / hydrostatic start")
+    motion: Union[MotionSpec, None] = Field(None, description="a prescribed motion of a wall "
+                                            "body (a sloshing tank, a moving gate)")
 
 
 class BodiesParams(Params):
@@ -131,7 +200,7 @@ class Bodies(Case):
     @staticmethod
     def build(p: BodiesParams, dx: float) -> CaseGeometry:
         shapes = body_shapes(p, dx)
-        bodies, hydrostatic = [], {}
+        bodies, hydrostatic, motions = [], {}, {}
         for name, spec in p.bodies.items():
             x = shapes[name].sample(dx, spec.lattice, spec.offset)
             fixed = None
@@ -142,8 +211,10 @@ class Bodies(Case):
                                fixed=fixed, volume=volume))
             if spec.initial.hydrostatic is not None:
                 hydrostatic[name] = spec.initial.hydrostatic.free_surface
+            if spec.motion is not None:
+                motions[name] = spec.motion.motion()
         check_geometry(bodies, shapes, p, dx)
-        return CaseGeometry(bodies=bodies, hydrostatic=hydrostatic)
+        return CaseGeometry(bodies=bodies, hydrostatic=hydrostatic, motions=motions)
 
     @staticmethod
     def estimate(p: BodiesParams, dx: float) -> CaseEstimate:
@@ -166,6 +237,11 @@ class Bodies(Case):
                 c = np.asarray(spec.initial.rotation.centre)
                 reach = np.max(np.abs(np.stack([lo - c, hi - c])), axis=0)
                 v += abs(spec.initial.rotation.omega) * float(np.hypot(*reach))
+            if spec.motion is not None:
+                lo, hi = shape.bounds()
+                motion = spec.motion.motion()
+                reach = np.max(np.abs(np.stack([lo - motion.centre, hi - motion.centre])), axis=0)
+                v += motion.max_speed(float(np.hypot(*reach)))
             speed = max(speed, v)
         return CaseEstimate(tuple(out), speed)
 
