@@ -118,6 +118,11 @@ def _plugin_sections(table, tag: str) -> list[str]:
         L += [f"### `{tag}: {name}`  (plugin `{entry.plugin}`)", "",
               (entry.obj.__doc__ or "").strip().splitlines()[0], ""]
         L += _table(m, m.get("$defs", {}))
+        for sub, model in m.get("$defs", {}).items():  # nested models (the bodies' specs)
+            if model.get("properties"):
+                doc = (model.get("description") or "").strip().splitlines()
+                L += ["", f"#### `{sub}`", *([doc[0], ""] if doc else [""])]
+                L += _table(model, m["$defs"])
         modulus = getattr(params, "__private_attributes__", {}).get("_modulus")
         if modulus is not None:  # weakly-compressible materials: a modulus or c0
             mod = modulus.default

@@ -30,7 +30,7 @@ import pytest
 from hydrosph.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = ("README.md", "docs/user-guide.md")
+DOCS = ("README.md", "docs/user-guide.md", "docs/own-problem.md")
 #: a run with fewer particle-steps than this is run as written
 QUICK = 2.0e6
 #: a stand-in run, whose output a later example reads: at least this many steps, at most

@@ -44,7 +44,7 @@ def _key(value: Any) -> str | None:
 
 class RectangleSpec(Params):
     rectangle: tuple[float, float, float, float] = Field(
-        description="corners [x0, y0, x1, y1] [m], x0 < x1, y0 < y1")
+        description="corners (x0, y0, x1, y1) [m], x0 < x1, y0 < y1")
 
     @field_validator("rectangle")
     @classmethod
@@ -58,7 +58,7 @@ class RectangleSpec(Params):
 
 
 class CircleArgs(Params):
-    centre: Point = Field(description="centre [x, y] [m]")
+    centre: Point = Field(description="centre (x, y) [m]")
     radius: float = Field(gt=0, description="radius [m]")
 
 
@@ -70,7 +70,7 @@ class CircleSpec(Params):
 
 
 class AnnulusArgs(Params):
-    centre: Point = Field(description="centre [x, y] [m]")
+    centre: Point = Field(description="centre (x, y) [m]")
     inner: float = Field(ge=0, description="inner radius [m]")
     outer: float = Field(gt=0, description="outer radius [m], above inner")
 
@@ -91,7 +91,7 @@ class AnnulusSpec(Params):
 
 
 class PolygonSpec(Params):
-    polygon: list[Point] = Field(min_length=3, description="vertices [[x, y], ...] [m] in "
+    polygon: list[Point] = Field(min_length=3, description="vertices ((x, y), ...) [m] in "
                                  "order around the outline (the last joins the first)")
 
     @field_validator("polygon")
@@ -149,7 +149,7 @@ class UnionSpec(Params):
 
 class SubtractSpec(Params):
     subtract: tuple["ShapeRef", "ShapeRef"] = Field(
-        description="[a, b]: a less b (shapes or body names)")
+        description="(a, b): a less b (shapes or body names)")
 
     def build(self, dx, named):
         return Subtract(*(build_shape(s, dx, named) for s in self.subtract))

@@ -126,7 +126,7 @@ def read_table(path) -> np.ndarray:
 
 class Moving:
     """The moving bodies of a simulation: their particles (by stable id), start positions and
-    motions; :meth:`apply` puts them where they are at a time."""
+    motions; :meth:`apply` puts them where they are at a time (at t = 0 when made)."""
 
     def __init__(self, sim, motions: dict):
         self.items = []
@@ -137,11 +137,14 @@ class Moving:
                 keep = fixed[pids] if row.phase == "solid" else np.ones(len(pids), dtype=bool)
                 self.items.append((pids[keep], np.array(row.x, dtype=np.float64)[keep],
                                    motions[row.name]))
+        self.apply(sim, 0.0)
 
     def __bool__(self) -> bool:
         return bool(self.items)
 
     def apply(self, sim, t: float) -> None:
+        """Set the moving particles to their motion's positions and velocities at ``t``
+        (nothing when no body moves)."""
         A, index = sim.store.arrays, sim.store.index_of
         for pids, x0, motion in self.items:
             rows = index[pids]

@@ -89,9 +89,7 @@ class Simulation:
         self.refresh_rows()
         if self.solid is not None:
             self.timings["solid substeps"] = 0.0
-        self.moving = Moving(self, self.particles.geometry.motions)  # walls on a motion
-        if self.moving:
-            self.moving.apply(self, 0.0)
+        self.moving = Moving(self, self.particles.geometry.motions)  # (placed at t = 0)
         self.apply_constraints()  # the initial state obeys the bounds too
         self.bodies_hash = bodies_hash(self)  # what a resumed run must start from
 
@@ -118,10 +116,8 @@ class Simulation:
     def refresh_rows(self) -> None:
         """Rows of clamped and of wall particles (they change when the store is reordered)."""
         A = self.store.arrays
-        rows = np.flatnonzero(A["fixed"])
-        self.fixed_rows = rows if rows.size else None
-        rows = np.flatnonzero(A["phase"] == WALL)
-        self.wall_rows = rows if rows.size else None
+        self.fixed_rows, self.wall_rows = (r if r.size else None for r in (
+            np.flatnonzero(A["fixed"]), np.flatnonzero(A["phase"] == WALL)))
         if self.solid is not None and self.solid.passes:
             self.solid.refresh(A)
 
@@ -229,8 +225,7 @@ class Simulation:
         self.prepare_step()
         t0 = _time.perf_counter()
         self.integrator.step(self, dt)
-        if self.moving:  # where their motion puts them (they drifted with v(t) meanwhile)
-            self.moving.apply(self, self.t + dt)
+        self.moving.apply(self, self.t + dt)  # walls on a motion: where it puts them
         self.timings["integrate"] += _time.perf_counter() - t0
         self.apply_constraints()
         self.step_count += 1

@@ -47,7 +47,7 @@ BUILD_TO_COUNT = 3_000_000
 
 
 class RotationArgs(Params):
-    centre: Point = Field(description="centre of the rotation [x, y] [m]")
+    centre: Point = Field(description="centre of the rotation (x, y) [m]")
     omega: float = Field(description="angular velocity [rad s-1], counter-clockwise positive")
 
 
@@ -66,14 +66,14 @@ class InitialSpec(Params):
 
 
 class TranslateArgs(Params):
-    amplitude: Point = Field(description="displacement amplitude [ax, ay] [m]: d(t) = a sin(2 pi "
+    amplitude: Point = Field(description="displacement amplitude (ax, ay) [m]: d(t) = a sin(2 pi "
                              "t / period + phase)")
     period: float = Field(gt=0, description="period [s]")
     phase: float = Field(0.0, description="phase [rad]")
 
 
 class RotateArgs(Params):
-    centre: Point = Field(description="centre of the rotation [x, y] [m]")
+    centre: Point = Field(description="centre of the rotation (x, y) [m]")
     amplitude: float = Field(description="angle amplitude [rad]: theta(t) = A sin(2 pi t / "
                              "period + phase), counter-clockwise positive")
     period: float = Field(gt=0, description="period [s]")
