@@ -37,7 +37,7 @@ _threads.preload_tbb()
 #: the wings of the framework and their modules. Before the wings a module lived at the top
 #: (``hydrosph.simulation``): those paths keep working, as aliases of the same module objects.
 WINGS = {
-    "geometry": ("shapes", "spec", "outlines", "checks"),
+    "geometry": ("shapes", "spec", "outlines", "checks", "packing"),
     "engine": ("scheduler", "codegen", "passes", "checks", "neighbours", "schedule",
                "subcycle", "jit", "threads", "listening"),
     "runs": ("runner", "simulation", "bodies", "selection", "particles", "checkpoint",

@@ -249,3 +249,48 @@ def test_a_geometry_mistake_is_one_message_exit_2_nothing_written(what, edit, sa
 
 def test_the_mistakes_are_at_least_fifteen():
     assert len(MISTAKES) >= 15
+
+
+# ------------------------------------------------------------------------------ packing
+def _roughness(x, centre, dx, outer=True, bins=180):
+    r = np.hypot(*(x - centre).T)
+    th = np.arctan2(*(x - centre).T[::-1])
+    k = np.floor((th + np.pi) / (2 * np.pi) * bins).astype(int) % bins
+    edge = np.array([(r[k == b].max() if outer else r[k == b].min()) for b in range(bins)])
+    return float(np.std(edge) / dx)
+
+
+def test_packing_smooths_a_ring_and_keeps_it_uniform():
+    """The annulus's lattice staircase (its outer surface's radius varies by 0.30 dx) relaxed:
+    the surface 3 times smoother, every particle inside, the count kept, neighbours 0.85-1.15
+    dx apart (no clumping: the Wendland kernel)."""
+    from scipy.spatial import cKDTree
+
+    from hydrosph.geometry.packing import pack
+
+    dx, ring = 1e-3, Annulus([0.0, 0.0], 0.03, 0.04)
+    x = ring.sample(dx)
+    y, report = pack(x, ring, dx, iterations=200)
+    assert len(y) == len(x) and ring.contains(y).all()
+    assert _roughness(y, [0, 0], dx) < _roughness(x, [0, 0], dx) / 3
+    d, _ = cKDTree(y).query(y, k=2)
+    assert 0.85 < d[:, 1].min() / dx and d[:, 1].max() / dx < 1.15
+    assert report.moved_max < dx
+
+
+def test_a_rectangle_lattice_is_nearly_at_rest_under_packing():
+    from hydrosph.geometry.packing import pack
+
+    dx, box = 1e-3, Rectangle(0.0, 0.0, 0.03, 0.02)
+    y, report = pack(box.sample(dx), box, dx, iterations=200)
+    assert report.moved_max < 0.4 * dx and box.contains(y).all()
+
+
+def test_packing_walls_is_refused(tmp_path, capsys):
+    cfg = copy.deepcopy(BAFFLE)
+    _bodies(cfg)["walls"]["packing"] = {"iterations": 10}
+    path = tmp_path / "case.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "case.bodies.walls.packing" in err and "Traceback" not in err

@@ -93,6 +93,12 @@ class Shape:
         pts = lattice_sites(lo, hi, dx, self.anchor(), self.shift, lattice, offset)
         return pts[self.contains(pts)]
 
+    def distance(self, x: np.ndarray) -> np.ndarray:
+        """Signed distance to the outline [m]: positive inside, negative outside (exact for
+        rectangles, annuli and polygons; a bound for unions and subtractions)."""
+        raise NotImplementedError(f"{self.name}: no distance to its outline (it cannot be "
+                                  f"packed)")
+
     def size(self) -> float:
         """The largest side of the bounding box [m]."""
         lo, hi = self.bounds()
@@ -132,6 +138,14 @@ class Rectangle(Shape):
 
     def bounds(self):
         return np.array([self.x0, self.y0]), np.array([self.x1, self.y1])
+
+    def distance(self, x):
+        x = np.asarray(x, dtype=np.float64)
+        inside = np.minimum.reduce([x[:, 0] - self.x0, self.x1 - x[:, 0], x[:, 1] - self.y0,
+                                    self.y1 - x[:, 1]])
+        ox = np.maximum.reduce([self.x0 - x[:, 0], x[:, 0] - self.x1, np.zeros(len(x))])
+        oy = np.maximum.reduce([self.y0 - x[:, 1], x[:, 1] - self.y1, np.zeros(len(x))])
+        return np.where(inside >= 0, inside, -np.hypot(ox, oy))
 
     def shape_counts(self, dx: float) -> tuple[int, int]:
         return (max(1, int(round((self.x1 - self.x0) / dx))),
@@ -175,6 +189,11 @@ class Annulus(Shape):
 
     def bounds(self):
         return self.centre - self.outer, self.centre + self.outer
+
+    def distance(self, x):
+        d = np.asarray(x, dtype=np.float64) - self.centre
+        r = np.sqrt(np.sum(d * d, axis=1))
+        return np.minimum(self.outer - r, r - self.inner) if self.inner > 0 else self.outer - r
 
     def anchor(self):
         return self.centre
@@ -235,6 +254,13 @@ class Polygon(Shape):
         b = self.poly.bounds
         return np.array(b[:2]), np.array(b[2:])
 
+    def distance(self, x):
+        import shapely
+
+        x = np.asarray(x, dtype=np.float64)
+        d = shapely.distance(self.poly.exterior, shapely.points(x))
+        return np.where(self.contains(x), d, -d)
+
     def volume(self):
         return float(self.poly.area)
 
@@ -262,6 +288,9 @@ class Union(Shape):
     def bounds(self):
         lo = np.min([p.bounds()[0] for p in self.parts], axis=0)
         return lo, np.max([p.bounds()[1] for p in self.parts], axis=0)
+
+    def distance(self, x):
+        return np.maximum.reduce([p.distance(x) for p in self.parts])
 
     def sample(self, dx, lattice="square", offset=None):
         out = []
@@ -291,6 +320,9 @@ class Subtract(Shape):
 
     def contains(self, x):
         return self.a.contains(x) & ~self.b.contains(x)
+
+    def distance(self, x):
+        return np.minimum(self.a.distance(x), -self.b.distance(x))
 
     def bounds(self):
         return self.a.bounds()

@@ -26,6 +26,7 @@ Example (a tank with a clamped elastic baffle; configs/baffle_tank.yaml)::
 
 from __future__ import annotations
 
+import copy
 from typing import Literal, Union
 
 import numpy as np
@@ -44,6 +45,8 @@ Point = tuple[float, float]
 #: up to this many particles the estimate builds the geometry (its checks run and its counts
 #: are exact: ``validate`` says what ``preview`` and ``run`` would); above, counts from areas
 BUILD_TO_COUNT = 3_000_000
+#: the last geometry built (see Bodies.build)
+_BUILT: dict = {}
 
 
 class RotationArgs(Params):
@@ -132,6 +135,12 @@ class MotionSpec(Params):
         return Table(read_table(self.table.path), self.table.centre)
 
 
+class PackingSpec(Params):
+    iterations: int = Field(200, ge=1, le=100_000, description="relaxation iterations [1]")
+    step: float = Field(0.05, gt=0, le=0.5, description="largest move per iteration, as a "
+                        "fraction of dx [1]")
+
+
 class BodySpec(Params):
     material: str = Field(description="name of the body's material under `materials:`")
     shape: ShapeSpec = Field(description="the region the body fills (a shape: rectangle, "
@@ -147,6 +156,9 @@ class BodySpec(Params):
                                  description="initial velocity / rotation / hydrostatic start")
     motion: Union[MotionSpec, None] = Field(None, description="a prescribed motion of a wall "
                                             "body (a sloshing tank, a moving gate)")
+    packing: Union[PackingSpec, None] = Field(None, description="relax the lattice toward a "
+                                              "uniform, body-fitted distribution (curved "
+                                              "shapes; hydrosph.geometry.packing)")
 
 
 class BodiesParams(Params):
@@ -181,6 +193,17 @@ def body_shapes(p: BodiesParams, dx: float) -> dict:
     return {n: shapes[n] for n in p.bodies}
 
 
+def _packed(name, shape, x, dx, spec, fixed) -> np.ndarray:
+    from hydrosph.geometry.packing import pack
+
+    try:
+        return pack(x, shape, dx, spec.iterations, spec.step, fixed)[0]
+    except NotImplementedError as exc:
+        raise ConfigError(f"case.bodies.{name}.packing: {exc}; pack a body whose shape is a "
+                          f"rectangle, circle, annulus, polygon, file, or their union or "
+                          f"subtraction") from None
+
+
 def _velocity(spec: InitialSpec, x: np.ndarray) -> np.ndarray:
     v = np.zeros_like(x)
     v[:] = spec.velocity
@@ -199,6 +222,18 @@ class Bodies(Case):
 
     @staticmethod
     def build(p: BodiesParams, dx: float) -> CaseGeometry:
+        """The bodies, built once per (params, dx) in a process (the estimate builds them to
+        count and check them, the run again: a packing is not done twice)."""
+        key = (p.model_dump_json(), float(dx))
+        if key not in _BUILT:
+            _BUILT.clear()
+            _BUILT[key] = Bodies._build(p, dx)
+        geo = _BUILT[key]
+        return CaseGeometry(bodies=[copy.deepcopy(b) for b in geo.bodies],
+                            hydrostatic=dict(geo.hydrostatic), motions=dict(geo.motions))
+
+    @staticmethod
+    def _build(p: BodiesParams, dx: float) -> CaseGeometry:
         shapes = body_shapes(p, dx)
         bodies, hydrostatic, motions = [], {}, {}
         for name, spec in p.bodies.items():
@@ -206,6 +241,8 @@ class Bodies(Case):
             fixed = None
             if spec.clamp is not None:
                 fixed = build_shape(spec.clamp, dx, shapes).contains(x)
+            if spec.packing is not None and len(x):
+                x = _packed(name, shapes[name], x, dx, spec.packing, fixed)
             volume = None if spec.lattice == "square" else cell_volume(dx, spec.lattice)
             bodies.append(Body(name, spec.material, x, v=_velocity(spec.initial, x),
                                fixed=fixed, volume=volume))
