@@ -142,13 +142,20 @@ def cmd_compare(args) -> int:
     for out in (args.plot, args.table):
         if out and Path(out).exists() and not args.overwrite:
             raise InputError(f"{out} already exists; choose another path or pass --overwrite")
-    from .runs.output import open_run, reading
+    import xarray as xr
+
+    from .runs.output import reading
 
     reg = _registry()[1]  # the case (and its reference data) is looked up here
     datasets = []
     try:
-        for run in runs:
-            datasets.append(open_run(run))
+        for run in runs:  # (xarray's own open: open_run's count, a second netCDF handle on a
+            # file xarray already holds, crashed HDF5 when one run was given twice)
+            try:
+                with reading(run, "opening it"):
+                    datasets.append(xr.open_dataset(run))
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{run}: not a readable netCDF file ({exc})") from None
         texts = []
         for k, (run, ds) in enumerate(zip(runs, datasets)):
             with reading(run):
