@@ -892,8 +892,11 @@ def test_the_framework_knows_no_plugin_by_name():
     from hydrosph.pluginmanager import default_registry
 
     reg = default_registry()[1]
+    # the generic case ``bodies`` is named after the framework's own word for what a case
+    # builds: the word is in its messages and keys; that no code compares with it as a name is
+    # checked on the comparisons below
     names = (set(reg.terms) | set(reg.cases) | set(reg.kernels) | set(reg.integrators)
-             | set(reg.materials)) - set(PHASES) - {"leapfrog", "cubic_spline"}
+             | set(reg.materials)) - set(PHASES) - {"leapfrog", "cubic_spline", "bodies"}
     root = Path(hydrosph.__file__).parent
     found = []
     for path in sorted(root.rglob("*.py")):
@@ -909,6 +912,10 @@ def test_the_framework_knows_no_plugin_by_name():
                 hits = names & set(node.value.replace(".", " ").replace("'", " ").split())
                 if hits:
                     found.append(f"{path.name}:{node.lineno}: {sorted(hits)}")
+            if isinstance(node, ast.Compare) and any(
+                    isinstance(c, ast.Constant) and c.value == "bodies"
+                    for c in (node.left, *node.comparators)):
+                found.append(f"{path.name}:{node.lineno}: compares with 'bodies'")
     assert not found, found
 
 

@@ -76,7 +76,7 @@ def test_gate_and_plate_declare_the_curves_and_targets_of_the_paper():
 
 def test_validation_knows_no_case_file_or_probe_names():
     reg = default_registry()[1]
-    names = set(reg.cases) | {"elastic_solid"}
+    names = (set(reg.cases) - {"bodies"}) | {"elastic_solid"}   # (bodies: a common word)
     for entry in reg.cases.values():
         for curve in getattr(entry.obj, "reference_curves", ()):
             names |= {curve.file, curve.probe}
