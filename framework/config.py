@@ -480,6 +480,13 @@ SOURCE_DIR: contextvars.ContextVar[Path | None] = contextvars.ContextVar("SOURCE
                                                                         default=None)
 
 
+def config_relative(path: str) -> Path:
+    """A file a config names: as given when absolute, else relative to the folder of the config
+    being validated (:data:`SOURCE_DIR`; the cwd for a config given as a dict)."""
+    p = Path(path).expanduser()
+    return p if p.is_absolute() else (SOURCE_DIR.get() or Path.cwd()) / p
+
+
 def load_config(path: str | Path | dict, overrides: list[str] | None = None, registry=None):
     """Read, override and validate a config. ``path`` may also be a dict (already parsed;
     YAML text: ``load_config(hydrosph.config.yaml_load(text))``); ``overrides`` is a list of

@@ -37,25 +37,35 @@ def read_outline(path: str | Path) -> np.ndarray:
     return v
 
 
-def _csv(path: Path) -> np.ndarray:
-    """Two columns x, y (a header line allowed); the last vertex joins the first."""
-    text = path.read_text(errors="replace").splitlines()
+def numeric_rows(path, what: str, separators: str = ",") -> list[tuple[int, list[float]]]:
+    """(line number, numbers) of each row of a small CSV file: blank and ``#`` lines skipped,
+    lines before the first row of numbers taken for a header; a later line that is not
+    numbers is a ``ValueError`` naming it (``what``: what a row should be)."""
     rows = []
-    for k, line in enumerate(text, 1):
-        cells = [c.strip() for c in line.replace(";", ",").split(",") if c.strip()]
+    for k, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
+        for sep in separators[1:]:
+            line = line.replace(sep, separators[0])
+        cells = [c.strip() for c in line.split(separators[0]) if c.strip()]
         if not cells or line.lstrip().startswith("#"):
             continue
         try:
-            values = [float(c) for c in cells]
+            rows.append((k, [float(c) for c in cells]))
         except ValueError:
-            if not rows:  # a header
-                continue
-            raise ValueError(f"{path.name} line {k}: {line.strip()[:60]!r} is not two numbers "
-                             f"x, y") from None
+            if rows:
+                raise ValueError(f"line {k}: {line.strip()[:60]!r} is not {what}") from None
+    return rows
+
+
+def _csv(path: Path) -> np.ndarray:
+    """Two columns x, y (a header line allowed); the last vertex joins the first."""
+    try:
+        rows = numeric_rows(path, "two numbers x, y", separators=",;")
+    except ValueError as exc:
+        raise ValueError(f"{path.name} {exc}") from None
+    for k, values in rows:
         if len(values) != 2:
             raise ValueError(f"{path.name} line {k}: {len(values)} numbers; give two, x and y")
-        rows.append(values)
-    v = np.asarray(rows, dtype=np.float64).reshape(-1, 2)
+    v = np.asarray([values for _, values in rows], dtype=np.float64).reshape(-1, 2)
     if not np.all(np.isfinite(v)):
         raise ValueError(f"{path.name}: a vertex is NaN or infinite")
     return v

@@ -77,14 +77,16 @@ def _accelerations(x: np.ndarray, shape, dx: float, h: float) -> np.ndarray:
     d = shape.distance(x)
     near = d < 2.0 * h
     if near.any():
-        eps = 1e-3 * dx
-        grad = np.column_stack([(shape.distance(x[near] + [eps, 0.0]) -
-                                 shape.distance(x[near] - [eps, 0.0])),
-                                (shape.distance(x[near] + [0.0, eps]) -
-                                 shape.distance(x[near] - [0.0, eps]))]) / (2 * eps)
-        norm = np.maximum(np.hypot(grad[:, 0], grad[:, 1]), 1e-12)[:, None]
-        a[near] += 2.0 * line_integral(d[near], h)[:, None] * grad / norm
+        a[near] += 2.0 * line_integral(d[near], h)[:, None] * _inward(shape, x[near], dx)
     return a
+
+
+def _inward(shape, x: np.ndarray, dx: float) -> np.ndarray:
+    """The unit inward normal at ``x``: the signed distance's gradient (central differences)."""
+    eps = 1e-3 * dx
+    g = np.column_stack([shape.distance(x + [eps, 0.0]) - shape.distance(x - [eps, 0.0]),
+                         shape.distance(x + [0.0, eps]) - shape.distance(x - [0.0, eps])]) / (2 * eps)
+    return g / np.maximum(np.hypot(g[:, 0], g[:, 1]), 1e-12)[:, None]
 
 
 def pack(x: np.ndarray, shape, dx: float, iterations: int = 200, step: float = 0.05,
@@ -103,11 +105,7 @@ def pack(x: np.ndarray, shape, dx: float, iterations: int = 200, step: float = 0
         x[free] += step * dx * a[free] / amax
         out = free & (shape.distance(x) < 0.25 * dx)
         if out.any():  # back inside, at dx/4 from the outline along its inward normal
-            eps = 1e-3 * dx
             y = x[out]
-            g = np.column_stack([shape.distance(y + [eps, 0]) - shape.distance(y - [eps, 0]),
-                                 shape.distance(y + [0, eps]) - shape.distance(y - [0, eps])])
-            g /= np.maximum(np.hypot(g[:, 0], g[:, 1]), 1e-12)[:, None]
-            x[out] = y + (0.25 * dx - shape.distance(y))[:, None] * g
+            x[out] = y + (0.25 * dx - shape.distance(y))[:, None] * _inward(shape, y, dx)
     moved = float(np.max(np.hypot(*(x - start).T))) if len(x) else 0.0
     return x, PackingReport(iterations, moved, before, _spread(x))

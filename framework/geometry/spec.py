@@ -113,12 +113,10 @@ class FileArgs(Params):
     @field_validator("path")
     @classmethod
     def _readable(cls, v):
-        from ..config import SOURCE_DIR
+        from ..config import config_relative
         from .outlines import read_outline
 
-        p = Path(v).expanduser()
-        if not p.is_absolute():
-            p = (SOURCE_DIR.get() or Path.cwd()) / p
+        p = config_relative(v)
         Polygon(read_outline(p), name=p.name)
         return str(p.resolve())
 

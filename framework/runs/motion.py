@@ -105,16 +105,9 @@ class Table(Motion):
 def read_table(path) -> np.ndarray:
     """A motion table: a CSV of t, dx, dy[, angle] rows (a header line allowed); ``ValueError``
     naming the problem."""
-    rows = []
-    for k, line in enumerate(open(path, errors="replace").read().splitlines(), 1):
-        cells = [c.strip() for c in line.split(",") if c.strip()]
-        if not cells or line.lstrip().startswith("#"):
-            continue
-        try:
-            rows.append([float(c) for c in cells])
-        except ValueError:
-            if rows:
-                raise ValueError(f"line {k}: {line.strip()[:60]!r} is not numbers") from None
+    from ..geometry.outlines import numeric_rows
+
+    rows = [values for _, values in numeric_rows(path, "numbers")]
     if len(rows) < 2 or len({len(r) for r in rows}) != 1 or len(rows[0]) not in (3, 4):
         raise ValueError("give at least two rows of t, dx, dy (and optionally angle), the same "
                          "number of columns in each")

@@ -91,14 +91,10 @@ class TableArgs(Params):
     @field_validator("path")
     @classmethod
     def _readable(cls, v):
-        from pathlib import Path
-
-        from hydrosph.config import SOURCE_DIR
+        from hydrosph.config import config_relative
         from hydrosph.runs.motion import read_table
 
-        path = Path(v).expanduser()
-        if not path.is_absolute():
-            path = (SOURCE_DIR.get() or Path.cwd()) / path
+        path = config_relative(v)
         if not path.is_file():
             raise ValueError(f"{path}: no such file")
         try:
@@ -204,6 +200,13 @@ def _packed(name, shape, x, dx, spec, fixed) -> np.ndarray:
                           f"subtraction") from None
 
 
+def _reach(shape, centre) -> float:
+    """The farthest a point of the shape's bounding box is from ``centre`` [m]."""
+    lo, hi = shape.bounds()
+    c = np.asarray(centre, dtype=np.float64)
+    return float(np.hypot(*np.max(np.abs(np.stack([lo - c, hi - c])), axis=0)))
+
+
 def _velocity(spec: InitialSpec, x: np.ndarray) -> np.ndarray:
     v = np.zeros_like(x)
     v[:] = spec.velocity
@@ -270,15 +273,11 @@ class Bodies(Case):
             out.append(BodyEstimate(name, spec.material, counts[name], shape.thickness() / dx))
             v = float(np.hypot(*spec.initial.velocity))
             if spec.initial.rotation is not None:
-                lo, hi = shape.bounds()
-                c = np.asarray(spec.initial.rotation.centre)
-                reach = np.max(np.abs(np.stack([lo - c, hi - c])), axis=0)
-                v += abs(spec.initial.rotation.omega) * float(np.hypot(*reach))
+                rot = spec.initial.rotation
+                v += abs(rot.omega) * _reach(shape, rot.centre)
             if spec.motion is not None:
-                lo, hi = shape.bounds()
                 motion = spec.motion.motion()
-                reach = np.max(np.abs(np.stack([lo - motion.centre, hi - motion.centre])), axis=0)
-                v += motion.max_speed(float(np.hypot(*reach)))
+                v += motion.max_speed(_reach(shape, motion.centre))
             speed = max(speed, v)
         return CaseEstimate(tuple(out), speed)
 
